@@ -1,0 +1,126 @@
+//! Angle expressions of the specs: `0.5pi`, `pi/60`, `1.5π`, `3*pi/4`, `-pi`, `30deg`, `0.2`.
+//!
+//! A bare number is in radians. The result is always radians.
+
+use crate::error::SpecError;
+use std::f64::consts::PI;
+
+/// Parses an angle expression (see the module doc) into radians.
+///
+/// `field` names the spec field for the error message.
+pub fn parse_angle(field: &str, text: &str) -> Result<f64, SpecError> {
+    let expected = "an angle such as 0.5pi, pi/60, 3*pi/4, 30deg or a number in radians";
+    let bad = || SpecError::invalid(field, text, expected);
+    let s: String = text
+        .trim()
+        .to_ascii_lowercase()
+        .replace('π', "pi")
+        .chars()
+        .filter(|c| !c.is_whitespace())
+        .collect();
+    if s.is_empty() {
+        return Err(bad());
+    }
+    let (s, unit) = if let Some(rest) = s.strip_suffix("deg") {
+        (rest.to_string(), PI / 180.0)
+    } else if let Some(rest) = s.strip_suffix("rad") {
+        (rest.to_string(), 1.0)
+    } else {
+        (s, 1.0)
+    };
+    let (num, den) = match s.split_once('/') {
+        Some((n, d)) => (n, Some(d)),
+        None => (s.as_str(), None),
+    };
+    let value = product(num).ok_or_else(bad)?;
+    let value = match den {
+        Some(d) => {
+            let d = product(d).ok_or_else(bad)?;
+            if d == 0.0 {
+                return Err(bad());
+            }
+            value / d
+        }
+        None => value,
+    };
+    if !value.is_finite() {
+        return Err(SpecError::out_of_range(field, text, "a finite angle"));
+    }
+    Ok(value * unit)
+}
+
+/// Parses `[-]k`, `[-]kpi`, `[-]k*pi`, `[-]pi`.
+fn product(s: &str) -> Option<f64> {
+    let (sign, s) = match s.strip_prefix('-') {
+        Some(r) => (-1.0, r),
+        None => (1.0, s.strip_prefix('+').unwrap_or(s)),
+    };
+    let value = if let Some(k) = s.strip_suffix("pi") {
+        let k = k.strip_suffix('*').unwrap_or(k);
+        if k.is_empty() {
+            PI
+        } else {
+            k.parse::<f64>().ok()? * PI
+        }
+    } else {
+        if s.is_empty() || s.contains("pi") {
+            return None;
+        }
+        s.parse::<f64>().ok()?
+    };
+    Some(sign * value)
+}
+
+/// Writes an angle as a multiple of pi when it is one to 1e-9 (e.g. `0.24pi`), else in radians.
+pub fn format_pi(rad: f64) -> String {
+    let k = rad / PI;
+    let r = (k * 1e4).round() / 1e4;
+    if (k - r).abs() < 1e-9 {
+        if r == 0.0 {
+            "0".to_string()
+        } else {
+            format!("{r}pi")
+        }
+    } else {
+        format!("{rad:.6} rad")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_multiples_and_fractions_of_pi() {
+        let cases = [
+            ("0.5pi", 0.5 * PI),
+            ("1.5π", 1.5 * PI),
+            ("pi/60", PI / 60.0),
+            ("3*pi/4", 0.75 * PI),
+            ("-pi", -PI),
+            ("2 pi", 2.0 * PI),
+            ("0.25", 0.25),
+            ("90deg", PI / 2.0),
+            ("pi/2 rad", PI / 2.0),
+        ];
+        for (text, want) in cases {
+            let got = parse_angle("beta", text).unwrap();
+            assert!((got - want).abs() < 1e-15, "{text}: {got} vs {want}");
+        }
+    }
+
+    #[test]
+    fn rejects_garbage_naming_field_and_value() {
+        for text in ["", "pie", "1/0", "nan", "inf", "pi/", "abc"] {
+            let err = parse_angle("sigma", text).unwrap_err().to_string();
+            assert!(err.contains("sigma"), "{err}");
+        }
+    }
+
+    #[test]
+    fn formats_pi_multiples() {
+        assert_eq!(format_pi(0.24 * PI), "0.24pi");
+        assert_eq!(format_pi(0.0), "0");
+        assert!(format_pi(PI / 64.0).contains("rad"));
+    }
+}

@@ -1,0 +1,232 @@
+//! Mesh formations: CMs on a grid, a JM between every pair of grid neighbours, the
+//! kinematic chains along X_b and Y_b, and the names of Table 1 and Tables 2-4.
+//!
+//! Names and frames follow DESIGN.md section 1: CM `M_ij` has i along Y_b and j along X_b;
+//! a Y-chain is a column M_1j - M_2j - ..., an X-chain a row M_i1 - M_i2 - ....
+
+mod chains;
+mod grounding;
+mod spec;
+
+pub use chains::{Chain, Direction, JointModule};
+pub use grounding::{ChainEnd, GroundPoint, GroundingPoints};
+pub use spec::*;
+
+use crate::error::SpecError;
+use std::collections::BTreeMap;
+
+/// A control module's place on the grid (1-based; i along Y_b, j along X_b).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct Cell {
+    /// Row index, along Y_b.
+    pub i: usize,
+    /// Column index, along X_b.
+    pub j: usize,
+}
+
+impl Cell {
+    /// The paper's name, `M11` (or `M10_3` when an index exceeds 9).
+    pub fn name(&self) -> String {
+        if self.i < 10 && self.j < 10 {
+            format!("M{}{}", self.i, self.j)
+        } else {
+            format!("M{}_{}", self.i, self.j)
+        }
+    }
+}
+
+/// A validated formation: CMs, JMs, chains and the morphology (SI).
+#[derive(Debug, Clone)]
+pub struct Formation {
+    /// A name for reports.
+    pub name: String,
+    /// Module sizes, masses, joint ranges and stiffness.
+    pub morphology: Morphology,
+    cells: Vec<Cell>,
+    jms: Vec<JointModule>,
+    chains: Vec<Chain>,
+}
+
+impl Formation {
+    /// The 3x3 isotropic module composition (IMC) with the default morphology.
+    pub fn imc() -> Self {
+        Self::from_spec(&FormationSpec::default()).expect("the IMC is a valid formation")
+    }
+
+    /// Parses and validates a formation from TOML text.
+    pub fn from_toml(text: &str) -> Result<Self, SpecError> {
+        Self::from_spec(&FormationSpec::from_toml(text)?)
+    }
+
+    /// Validates a spec: morphology in range, at least two CMs, connected.
+    pub fn from_spec(spec: &FormationSpec) -> Result<Self, SpecError> {
+        let morphology = spec.morphology()?;
+        let cells: Vec<Cell> = spec
+            .cell_positions()?
+            .into_iter()
+            .map(|(i, j)| Cell { i, j })
+            .collect();
+        check_connected(&cells)?;
+        let (jms, chains) = chains::build(&cells);
+        let name = spec.name.clone().unwrap_or_else(|| {
+            let rows = cells.iter().map(|c| c.i).max().unwrap_or(0);
+            let cols = cells.iter().map(|c| c.j).max().unwrap_or(0);
+            if cells.len() == rows * cols {
+                if rows == 3 && cols == 3 {
+                    "IMC 3x3".to_string()
+                } else {
+                    format!("{rows}x{cols}")
+                }
+            } else {
+                format!("{} CMs", cells.len())
+            }
+        });
+        Ok(Self {
+            name,
+            morphology,
+            cells,
+            jms,
+            chains,
+        })
+    }
+
+    /// The CMs, sorted by (i, j).
+    pub fn cells(&self) -> &[Cell] {
+        &self.cells
+    }
+
+    /// The JMs: first the Y-direction ones (Mjy1, ...), then the X-direction ones.
+    pub fn jms(&self) -> &[JointModule] {
+        &self.jms
+    }
+
+    /// The kinematic chains of both directions.
+    pub fn chains(&self) -> &[Chain] {
+        &self.chains
+    }
+
+    /// The chains along one direction, ordered by their transverse position.
+    pub fn chains_along(&self, d: Direction) -> impl Iterator<Item = &Chain> {
+        self.chains.iter().filter(move |c| c.direction == d)
+    }
+
+    /// The index of a CM by name (`M22`), if there is one.
+    pub fn cell_index(&self, name: &str) -> Option<usize> {
+        self.cells.iter().position(|c| c.name() == name)
+    }
+
+    /// The JM of a name (`Mjy3`), if there is one.
+    pub fn jm_by_name(&self, name: &str) -> Option<&JointModule> {
+        self.jms.iter().find(|m| m.name.eq_ignore_ascii_case(name))
+    }
+
+    /// Flat-pose position of a CM centre in the body frame, m, relative to the centre of
+    /// mass of the flat mesh (CMs and JMs).
+    pub fn flat_position(&self, cell: usize) -> [f64; 2] {
+        let c = self.cells[cell];
+        let com = self.flat_com();
+        let s = self.morphology.spacing();
+        [(c.j as f64) * s - com[0], (c.i as f64) * s - com[1]]
+    }
+
+    /// Centre of mass of the flat mesh in grid coordinates scaled by the spacing, m.
+    fn flat_com(&self) -> [f64; 2] {
+        let s = self.morphology.spacing();
+        let (mc, mj) = (self.morphology.cm_mass, self.morphology.jm_mass);
+        let mut sum = [0.0; 2];
+        let mut mass = 0.0;
+        for c in &self.cells {
+            sum[0] += mc * c.j as f64 * s;
+            sum[1] += mc * c.i as f64 * s;
+            mass += mc;
+        }
+        for m in &self.jms {
+            let (a, b) = (self.cells[m.from], self.cells[m.to]);
+            sum[0] += mj * 0.5 * (a.j + b.j) as f64 * s;
+            sum[1] += mj * 0.5 * (a.i + b.i) as f64 * s;
+            mass += mj;
+        }
+        [sum[0] / mass, sum[1] / mass]
+    }
+
+    /// Total mass, kg.
+    pub fn mass(&self) -> f64 {
+        self.cells.len() as f64 * self.morphology.cm_mass
+            + self.jms.len() as f64 * self.morphology.jm_mass
+    }
+
+    /// The grounding points P1.. of Fig. 7 and the distances a, b, c for chains along `d`.
+    pub fn grounding(&self, d: Direction) -> GroundingPoints {
+        GroundingPoints::of(self, d)
+    }
+}
+
+fn check_connected(cells: &[Cell]) -> Result<(), SpecError> {
+    let index: BTreeMap<(usize, usize), usize> = cells
+        .iter()
+        .enumerate()
+        .map(|(n, c)| ((c.i, c.j), n))
+        .collect();
+    let mut seen = vec![false; cells.len()];
+    let mut stack = vec![0usize];
+    seen[0] = true;
+    while let Some(n) = stack.pop() {
+        let c = cells[n];
+        let neighbours = [
+            (c.i + 1, c.j),
+            (c.i.wrapping_sub(1), c.j),
+            (c.i, c.j + 1),
+            (c.i, c.j.wrapping_sub(1)),
+        ];
+        for key in neighbours {
+            if let Some(&m) = index.get(&key) {
+                if !seen[m] {
+                    seen[m] = true;
+                    stack.push(m);
+                }
+            }
+        }
+    }
+    match seen.iter().position(|s| !s) {
+        None => Ok(()),
+        Some(n) => Err(SpecError::Disconnected {
+            cell: cells[n].name(),
+            root: cells[0].name(),
+        }),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn imc_has_9_cms_12_jms_and_3_chains_each_way() {
+        let f = Formation::imc();
+        assert_eq!(f.cells().len(), 9);
+        assert_eq!(f.jms().len(), 12);
+        assert_eq!(f.chains_along(Direction::X).count(), 3);
+        assert_eq!(f.chains_along(Direction::Y).count(), 3);
+        let p = f.flat_position(f.cell_index("M22").unwrap());
+        assert!(p[0].abs() < 1e-12 && p[1].abs() < 1e-12);
+    }
+
+    #[test]
+    fn disconnected_formation_is_an_error_naming_the_cm() {
+        let err = Formation::from_toml("cells = [[1, 1], [1, 2], [3, 3]]")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("not connected") && err.contains("M33"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn two_by_four_has_ten_jms() {
+        let f = Formation::from_toml("rows = 2\ncolumns = 4").unwrap();
+        assert_eq!(f.jms().len(), 2 * 3 + 4);
+        assert_eq!(f.chains_along(Direction::X).count(), 2);
+        assert_eq!(f.chains_along(Direction::Y).count(), 4);
+    }
+}

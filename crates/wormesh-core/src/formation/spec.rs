@@ -1,0 +1,317 @@
+//! The formation spec (TOML): which CMs, their size and mass, the JMs, joint ranges and
+//! passive stiffness. Millimetres, degrees and kilograms here; SI everywhere after.
+//!
+//! The paper gives no dimensions, masses, joint ranges or stiffness (DESIGN.md section 1):
+//! every default below is our documented assumption.
+
+use crate::error::{check_range, SpecError};
+use serde::Deserialize;
+use std::f64::consts::PI;
+
+/// Default CM edge length, mm (assumption: spacing 150 mm, DESIGN.md section 1).
+pub const DEFAULT_CM_SIZE_MM: f64 = 80.0;
+/// Default CM mass, kg (assumption).
+pub const DEFAULT_CM_MASS_KG: f64 = 0.45;
+/// Default JM length between the two CM faces, mm (assumption: 80 + 70 = 150 mm spacing).
+pub const DEFAULT_JM_LENGTH_MM: f64 = 70.0;
+/// Default JM mass, kg (assumption).
+pub const DEFAULT_JM_MASS_KG: f64 = 0.20;
+/// Default pitch range of one universal joint, +/- degrees (assumption).
+pub const DEFAULT_PITCH_LIMIT_DEG: f64 = 60.0;
+/// Default yaw range of one universal joint, +/- degrees (assumption).
+pub const DEFAULT_YAW_LIMIT_DEG: f64 = 45.0;
+/// Default range of one passive roll hinge, +/- degrees (assumption).
+pub const DEFAULT_ROLL_LIMIT_DEG: f64 = 30.0;
+/// Default passive roll spring, N m/rad (assumption).
+pub const DEFAULT_ROLL_STIFFNESS: f64 = 2.0;
+/// Default soft yaw hold of the inactive JMs, N m/rad (DESIGN.md section 1: about 0.5).
+pub const DEFAULT_YAW_HOLD_STIFFNESS: f64 = 0.5;
+
+/// The formation spec as written in TOML. Every field is optional.
+///
+/// The CMs are given by `rows` x `columns` (a full grid), by `layout` (a picture, one
+/// line per row i, `#` or `M` a CM, `.` an empty place), or by `cells` (a list of
+/// `[i, j]`, 1-based, i along Y_b, j along X_b). With none of them: the 3x3 isotropic
+/// module composition.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FormationSpec {
+    /// A name for reports.
+    pub name: Option<String>,
+    /// Number of rows (index i, along Y_b).
+    pub rows: Option<i64>,
+    /// Number of columns (index j, along X_b).
+    pub columns: Option<i64>,
+    /// A picture of the grid, one line per row.
+    pub layout: Option<String>,
+    /// CM positions `[i, j]`, 1-based.
+    pub cells: Option<Vec<[i64; 2]>>,
+    /// CM edge length, mm.
+    pub cm_size_mm: Option<f64>,
+    /// CM mass, kg.
+    pub cm_mass_kg: Option<f64>,
+    /// JM length between the CM faces, mm.
+    pub jm_length_mm: Option<f64>,
+    /// JM mass, kg.
+    pub jm_mass_kg: Option<f64>,
+    /// Pitch range of one universal joint, +/- degrees.
+    pub pitch_limit_deg: Option<f64>,
+    /// Yaw range of one universal joint, +/- degrees.
+    pub yaw_limit_deg: Option<f64>,
+    /// Range of one passive roll hinge, +/- degrees.
+    pub roll_limit_deg: Option<f64>,
+    /// Passive roll spring, N m/rad.
+    pub roll_stiffness_nm_per_rad: Option<f64>,
+    /// Soft yaw hold of the inactive JMs, N m/rad.
+    pub yaw_hold_stiffness_nm_per_rad: Option<f64>,
+}
+
+/// Sizes, masses, ranges and stiffness of the modules, SI.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Morphology {
+    /// CM edge length, m.
+    pub cm_size: f64,
+    /// CM mass, kg.
+    pub cm_mass: f64,
+    /// JM length between CM faces, m.
+    pub jm_length: f64,
+    /// JM mass, kg.
+    pub jm_mass: f64,
+    /// Pitch range of one universal joint, +/- rad.
+    pub pitch_limit: f64,
+    /// Yaw range of one universal joint, +/- rad.
+    pub yaw_limit: f64,
+    /// Range of one passive roll hinge, +/- rad.
+    pub roll_limit: f64,
+    /// Passive roll spring, N m/rad.
+    pub roll_stiffness: f64,
+    /// Soft yaw hold of the inactive JMs, N m/rad.
+    pub yaw_hold_stiffness: f64,
+}
+
+impl Morphology {
+    /// CM centre to CM centre distance of a straight JM, m.
+    pub fn spacing(&self) -> f64 {
+        self.cm_size + self.jm_length
+    }
+}
+
+impl Default for Morphology {
+    fn default() -> Self {
+        FormationSpec::default()
+            .morphology()
+            .expect("the default morphology is valid")
+    }
+}
+
+impl FormationSpec {
+    /// Parses a formation spec from TOML text.
+    pub fn from_toml(text: &str) -> Result<Self, SpecError> {
+        toml::from_str(text).map_err(|e| SpecError::Toml {
+            what: "formation spec".into(),
+            message: e.to_string(),
+        })
+    }
+
+    /// The validated morphology, SI.
+    pub fn morphology(&self) -> Result<Morphology, SpecError> {
+        let get = |field: &str, v: Option<f64>, default: f64, lo: f64, hi: f64, unit: &str| {
+            check_range(field, v.unwrap_or(default), lo, hi, unit)
+        };
+        let deg = PI / 180.0;
+        Ok(Morphology {
+            cm_size: get(
+                "cm_size_mm",
+                self.cm_size_mm,
+                DEFAULT_CM_SIZE_MM,
+                1.0,
+                1000.0,
+                "mm",
+            )? / 1000.0,
+            cm_mass: get(
+                "cm_mass_kg",
+                self.cm_mass_kg,
+                DEFAULT_CM_MASS_KG,
+                1e-3,
+                100.0,
+                "kg",
+            )?,
+            jm_length: get(
+                "jm_length_mm",
+                self.jm_length_mm,
+                DEFAULT_JM_LENGTH_MM,
+                1.0,
+                1000.0,
+                "mm",
+            )? / 1000.0,
+            jm_mass: get(
+                "jm_mass_kg",
+                self.jm_mass_kg,
+                DEFAULT_JM_MASS_KG,
+                1e-3,
+                100.0,
+                "kg",
+            )?,
+            pitch_limit: get(
+                "pitch_limit_deg",
+                self.pitch_limit_deg,
+                DEFAULT_PITCH_LIMIT_DEG,
+                1.0,
+                90.0,
+                "deg",
+            )? * deg,
+            yaw_limit: get(
+                "yaw_limit_deg",
+                self.yaw_limit_deg,
+                DEFAULT_YAW_LIMIT_DEG,
+                1.0,
+                90.0,
+                "deg",
+            )? * deg,
+            roll_limit: get(
+                "roll_limit_deg",
+                self.roll_limit_deg,
+                DEFAULT_ROLL_LIMIT_DEG,
+                0.0,
+                90.0,
+                "deg",
+            )? * deg,
+            roll_stiffness: get(
+                "roll_stiffness_nm_per_rad",
+                self.roll_stiffness_nm_per_rad,
+                DEFAULT_ROLL_STIFFNESS,
+                1e-4,
+                1e4,
+                "N m/rad",
+            )?,
+            yaw_hold_stiffness: get(
+                "yaw_hold_stiffness_nm_per_rad",
+                self.yaw_hold_stiffness_nm_per_rad,
+                DEFAULT_YAW_HOLD_STIFFNESS,
+                1e-4,
+                1e4,
+                "N m/rad",
+            )?,
+        })
+    }
+
+    /// The CM grid positions `(i, j)`, 1-based, sorted, without duplicates.
+    pub fn cell_positions(&self) -> Result<Vec<(usize, usize)>, SpecError> {
+        const MAX: i64 = 64;
+        let given = [
+            self.rows.is_some() || self.columns.is_some(),
+            self.layout.is_some(),
+            self.cells.is_some(),
+        ];
+        if given.iter().filter(|g| **g).count() > 1 {
+            return Err(SpecError::invalid(
+                "rows/columns, layout, cells",
+                "more than one given",
+                "only one way of listing the CMs",
+            ));
+        }
+        let mut cells = Vec::new();
+        if let Some(layout) = &self.layout {
+            let lines: Vec<&str> = layout
+                .lines()
+                .map(str::trim)
+                .filter(|l| !l.is_empty())
+                .collect();
+            for (r, line) in lines.iter().enumerate() {
+                for (c, ch) in line.chars().enumerate() {
+                    match ch {
+                        '#' | 'M' | 'm' | 'o' | 'x' | 'X' => cells.push((r + 1, c + 1)),
+                        '.' | '_' | ' ' | '-' => {}
+                        other => {
+                            return Err(SpecError::invalid(
+                                "layout",
+                                format!("{other} (row {}, column {})", r + 1, c + 1),
+                                "`#` for a CM and `.` for an empty place",
+                            ))
+                        }
+                    }
+                }
+            }
+        } else if let Some(list) = &self.cells {
+            for (n, [i, j]) in list.iter().enumerate() {
+                for (name, v) in [("i", i), ("j", j)] {
+                    if !(1..=MAX).contains(v) {
+                        return Err(SpecError::out_of_range(
+                            format!("cells[{n}].{name}"),
+                            v,
+                            format!("an integer in [1, {MAX}]"),
+                        ));
+                    }
+                }
+                cells.push((*i as usize, *j as usize));
+            }
+        } else {
+            let rows = self.rows.unwrap_or(3);
+            let columns = self.columns.unwrap_or(3);
+            for (name, v) in [("rows", rows), ("columns", columns)] {
+                if !(1..=MAX).contains(&v) {
+                    return Err(SpecError::out_of_range(
+                        name,
+                        v,
+                        format!("an integer in [1, {MAX}]"),
+                    ));
+                }
+            }
+            for i in 1..=rows as usize {
+                for j in 1..=columns as usize {
+                    cells.push((i, j));
+                }
+            }
+        }
+        cells.sort_unstable();
+        cells.dedup();
+        if cells.len() < 2 {
+            return Err(SpecError::out_of_range(
+                "cells",
+                format!("{} CM(s)", cells.len()),
+                "at least 2 CMs joined by a JM",
+            ));
+        }
+        Ok(cells)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_spacing_is_150_mm() {
+        let m = Morphology::default();
+        assert!((m.spacing() - 0.150).abs() < 1e-12);
+    }
+
+    #[test]
+    fn nan_and_negative_sizes_are_named() {
+        let spec = FormationSpec::from_toml("cm_size_mm = nan").unwrap();
+        let err = spec.morphology().unwrap_err().to_string();
+        assert!(err.contains("cm_size_mm") && err.contains("NaN"), "{err}");
+        let spec = FormationSpec::from_toml("jm_mass_kg = -1.0").unwrap();
+        let err = spec.morphology().unwrap_err().to_string();
+        assert!(err.contains("jm_mass_kg") && err.contains("-1"), "{err}");
+    }
+
+    #[test]
+    fn malformed_toml_is_an_error() {
+        let err = FormationSpec::from_toml("rows = = 3")
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("malformed TOML"), "{err}");
+        let err = FormationSpec::from_toml("rowz = 3")
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("rowz"), "{err}");
+    }
+
+    #[test]
+    fn layout_reads_a_plus_shape() {
+        let spec = FormationSpec::from_toml("layout = \"\"\"\n.#.\n###\n.#.\n\"\"\"").unwrap();
+        let cells = spec.cell_positions().unwrap();
+        assert_eq!(cells, vec![(1, 2), (2, 1), (2, 2), (2, 3), (3, 2)]);
+    }
+}

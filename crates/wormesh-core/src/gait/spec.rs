@@ -1,0 +1,235 @@
+//! The gait spec (TOML) and its overrides: a preset to start from, global wave values,
+//! and per-position (`[jm.1]`) or per-JM (`[jm.Mjy3]`) amplitudes.
+//!
+//! Angles are expressions (`0.5pi`, `pi/60`, `30deg`, radians as a number); `w` is in
+//! rad/s and takes the same expressions (`0.05pi`).
+
+use crate::angle::parse_angle;
+use crate::error::SpecError;
+use serde::Deserialize;
+use std::collections::BTreeMap;
+
+/// An angle as written: a number (radians) or an expression.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(untagged)]
+pub enum AngleValue {
+    /// Radians.
+    Number(f64),
+    /// An expression such as `0.5pi`.
+    Text(String),
+}
+
+impl AngleValue {
+    /// The value in radians; `field` names it in the error.
+    pub fn radians(&self, field: &str) -> Result<f64, SpecError> {
+        match self {
+            Self::Number(v) if v.is_finite() => Ok(*v),
+            Self::Number(v) => Err(SpecError::out_of_range(field, v, "a finite angle")),
+            Self::Text(t) => parse_angle(field, t),
+        }
+    }
+}
+
+/// Amplitudes of one level (all JMs, a position along the chains, or one JM).
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AmplitudeSpec {
+    /// Pitch amplitude A_v, in the gait's basis.
+    #[serde(rename = "A_v")]
+    pub a_v: Option<AngleValue>,
+    /// Yaw amplitude A_h, in the gait's basis.
+    #[serde(rename = "A_h")]
+    pub a_h: Option<AngleValue>,
+    /// Motor phase difference Delta; sets A_h (and, for the ideal mechanism, A_v).
+    #[serde(rename = "Delta")]
+    pub delta: Option<AngleValue>,
+}
+
+impl AmplitudeSpec {
+    /// Lays `other` over `self`: a value set in `other` replaces this one. Setting A_h
+    /// drops this level's Delta and setting Delta drops its A_h, so the newer one rules.
+    pub fn overlay(&mut self, other: &AmplitudeSpec) {
+        if other.a_v.is_some() {
+            self.a_v.clone_from(&other.a_v);
+        }
+        if other.a_h.is_some() {
+            self.a_h.clone_from(&other.a_h);
+            if other.delta.is_none() {
+                self.delta = None;
+            }
+        }
+        if other.delta.is_some() {
+            self.delta.clone_from(&other.delta);
+            if other.a_h.is_none() {
+                self.a_h = None;
+            }
+        }
+    }
+}
+
+/// A gait spec as written in TOML. Every field is optional; `preset` names a base.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GaitSpec {
+    /// A preset to start from (see [`super::presets`]).
+    pub preset: Option<String>,
+    /// A name for reports.
+    pub name: Option<String>,
+    /// One line describing the gait.
+    pub description: Option<String>,
+    /// Amplitude basis: `joint` (per universal joint) or `module` (per JM, CM to CM).
+    pub basis: Option<String>,
+    /// Active chains: `x` or `y`.
+    pub active: Option<String>,
+    /// Motor-to-joint mapping used for Delta: `linear` (the paper's) or `ideal`.
+    pub mechanism: Option<String>,
+    /// Temporal frequency w of Eq. 1, rad/s.
+    pub w: Option<AngleValue>,
+    /// Phase shift beta between consecutive JMs of a chain, rad.
+    pub beta: Option<AngleValue>,
+    /// Phase difference sigma between the vertical and horizontal waves, rad.
+    pub sigma: Option<AngleValue>,
+    /// Amplitudes of every active JM.
+    #[serde(flatten)]
+    pub all: AmplitudeSpec,
+    /// Amplitudes by position along the chains (`"1"`, `"2"`) or by JM name (`"Mjy3"`).
+    #[serde(default)]
+    pub jm: BTreeMap<String, AmplitudeSpec>,
+}
+
+/// The names `--set` takes, for error messages.
+pub const SETTABLE: &[&str] = &[
+    "w",
+    "beta",
+    "sigma",
+    "A_v",
+    "A_h",
+    "Delta",
+    "A_v<k>",
+    "A_h<k>",
+    "Delta<k>",
+    "<JM>.A_v",
+    "<JM>.A_h",
+    "<JM>.Delta",
+    "basis",
+    "active",
+    "mechanism",
+    "name",
+];
+
+impl GaitSpec {
+    /// Parses a gait spec from TOML text.
+    pub fn from_toml(text: &str) -> Result<Self, SpecError> {
+        toml::from_str(text).map_err(|e| SpecError::Toml {
+            what: "gait spec".into(),
+            message: e.to_string(),
+        })
+    }
+
+    /// Lays `other` over `self` (values set in `other` win).
+    pub fn overlay(&mut self, other: &GaitSpec) {
+        macro_rules! take {
+            ($($f:ident),*) => {$( if other.$f.is_some() { self.$f.clone_from(&other.$f); } )*};
+        }
+        take!(name, description, basis, active, mechanism, w, beta, sigma);
+        self.all.overlay(&other.all);
+        for (key, amp) in &other.jm {
+            self.jm.entry(key.clone()).or_default().overlay(amp);
+        }
+        self.preset = None;
+    }
+
+    /// Applies one `NAME=VALUE` override (the CLI's `--set`).
+    ///
+    /// NAME is `w`, `beta`, `sigma`, `A_v`, `A_h`, `Delta` (every active JM), the same with
+    /// a position (`A_h1`: first JMs of every chain), `<JM>.A_h` (`Mjy3.A_h`), or one of
+    /// `basis`, `active`, `mechanism`, `name`.
+    pub fn set(&mut self, assignment: &str) -> Result<(), SpecError> {
+        let (name, value) = assignment.split_once('=').ok_or_else(|| {
+            SpecError::invalid("--set", assignment, "NAME=VALUE, e.g. sigma=1.5pi")
+        })?;
+        let (name, value) = (name.trim(), value.trim());
+        let field = format!("--set {name}");
+        let text = || Some(value.to_string());
+        let angle = || -> Result<Option<AngleValue>, SpecError> {
+            parse_angle(&field, value)?;
+            Ok(Some(AngleValue::Text(value.to_string())))
+        };
+        match name {
+            "w" => self.w = angle()?,
+            "beta" => self.beta = angle()?,
+            "sigma" => self.sigma = angle()?,
+            "basis" => self.basis = text(),
+            "active" => self.active = text(),
+            "mechanism" => self.mechanism = text(),
+            "name" => self.name = text(),
+            _ => {
+                let (level, amp) = match name.split_once('.') {
+                    Some((jm, amp)) => (Some(jm.to_string()), amp),
+                    None => {
+                        let digits = name.trim_start_matches(|c: char| !c.is_ascii_digit());
+                        let amp = &name[..name.len() - digits.len()];
+                        let level = (!digits.is_empty()).then(|| digits.to_string());
+                        (level, amp)
+                    }
+                };
+                let mut one = AmplitudeSpec::default();
+                match amp {
+                    "A_v" => one.a_v = angle()?,
+                    "A_h" => one.a_h = angle()?,
+                    "Delta" => one.delta = angle()?,
+                    _ => {
+                        return Err(SpecError::unknown(
+                            "gait parameter",
+                            "--set",
+                            name,
+                            SETTABLE,
+                        ))
+                    }
+                }
+                match level {
+                    None => self.all.overlay(&one),
+                    Some(key) => self.jm.entry(key).or_default().overlay(&one),
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn set_overrides_global_position_and_named_values() {
+        let mut g = GaitSpec::default();
+        g.set("sigma=1.5pi").unwrap();
+        g.set("A_h=pi/60").unwrap();
+        g.set("A_h2=pi/64").unwrap();
+        g.set("Mjy3.Delta=0.1pi").unwrap();
+        assert_eq!(g.sigma, Some(AngleValue::Text("1.5pi".into())));
+        assert_eq!(g.all.a_h, Some(AngleValue::Text("pi/60".into())));
+        assert_eq!(g.jm["2"].a_h, Some(AngleValue::Text("pi/64".into())));
+        assert_eq!(g.jm["Mjy3"].delta, Some(AngleValue::Text("0.1pi".into())));
+    }
+
+    #[test]
+    fn set_rejects_unknown_names_and_bad_values() {
+        let mut g = GaitSpec::default();
+        let err = g.set("gamma=1").unwrap_err().to_string();
+        assert!(err.contains("gamma"), "{err}");
+        let err = g.set("beta=fast").unwrap_err().to_string();
+        assert!(err.contains("beta") && err.contains("fast"), "{err}");
+        assert!(g.set("beta").is_err());
+    }
+
+    #[test]
+    fn newer_a_h_replaces_delta_at_the_same_level() {
+        let mut g = GaitSpec::from_toml("Delta = \"0.25pi\"").unwrap();
+        g.set("A_h=0.1pi").unwrap();
+        assert!(g.all.delta.is_none());
+        g.set("Delta=0.2pi").unwrap();
+        assert!(g.all.a_h.is_none());
+    }
+}

@@ -1,0 +1,22 @@
+//! # wormesh-core
+//!
+//! The paper "Sidewinding locomotion of flatworm-like mesh robot WORMESH-II" as a library:
+//! formations of control modules (CMs) and joint modules (JMs), gaits of synchronous
+//! travelling waves (Eq. 1, Tables 1-4), the two-motor joint mechanism, the mesh shape with
+//! its closed loops, and the locomotion kinematics (Eqs. 2-9).
+//!
+//! SI units inside (m, s, rad, kg); millimetres and degrees only in specs and reports.
+//! No physics engine and no file or terminal I/O: specs are parsed from text.
+#![warn(missing_docs)]
+
+pub mod angle;
+pub mod error;
+pub mod formation;
+pub mod gait;
+pub mod shape;
+
+pub use error::SpecError;
+pub use formation::{Direction, Formation};
+pub use gait::{Gait, GaitSpec};
+pub mod kinematics;
+pub mod trajectory;

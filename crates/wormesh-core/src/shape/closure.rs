@@ -1,0 +1,463 @@
+//! The loop-closure problem of the mesh and its least-energy solution.
+
+use super::joint_module::{transforms, JmAngles};
+use crate::formation::Formation;
+use crate::gait::{Gait, JointTargets};
+use nalgebra::{DMatrix, DVector, Isometry3, Vector3};
+use std::collections::VecDeque;
+
+/// Which free angle an unknown is.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Slot {
+    Roll1,
+    Roll2,
+    Yaw1,
+    Yaw2,
+}
+
+/// The mesh at one instant, in the body frame: origin at the centre of mass, axes of the
+/// root CM (the CM nearest the flat mesh's centre of mass).
+#[derive(Debug, Clone)]
+pub struct MeshShape {
+    /// Time, s.
+    pub t: f64,
+    /// Pose of every CM centre (same order as [`Formation::cells`]).
+    pub cms: Vec<Isometry3<f64>>,
+    /// Pose of every JM link midpoint (same order as [`Formation::jms`]).
+    pub jms: Vec<Isometry3<f64>>,
+    /// All hinge angles of every JM, rad.
+    pub angles: Vec<JmAngles>,
+    /// Largest loop-closure position gap, m.
+    pub residual_m: f64,
+    /// Largest loop-closure orientation gap, rad.
+    pub residual_rad: f64,
+    /// Spring energy of the passive hinges and soft yaw holds, J.
+    pub energy: f64,
+    /// Newton iterations used.
+    pub iterations: usize,
+}
+
+impl MeshShape {
+    /// Largest absolute passive hinge angle (rolls and held yaws), rad.
+    pub fn max_passive_angle(&self, formation: &Formation, gait: &Gait) -> f64 {
+        let mut max: f64 = 0.0;
+        for (k, a) in self.angles.iter().enumerate() {
+            max = max.max(a.roll_1.abs()).max(a.roll_2.abs());
+            if gait.wave(k).is_none() && k < formation.jms().len() {
+                max = max.max(a.yaw_1.abs()).max(a.yaw_2.abs());
+            }
+        }
+        max
+    }
+}
+
+/// Solves the mesh shape of a gait instant by instant, warm-started.
+#[derive(Debug, Clone)]
+pub struct ShapeSolver<'a> {
+    formation: &'a Formation,
+    gait: &'a Gait,
+    /// Tree edges in BFS order: (jm, parent cell, child cell).
+    tree: Vec<(usize, usize, usize)>,
+    /// JMs that close loops.
+    loops: Vec<usize>,
+    /// Unknowns: (jm, slot).
+    unknowns: Vec<(usize, Slot)>,
+    /// Spring stiffness of each unknown, N m/rad.
+    stiffness: Vec<f64>,
+    /// The last solution (warm start).
+    q: DVector<f64>,
+}
+
+/// Position and orientation tolerance of a closed loop, m (rotations scaled by the spacing).
+const TOLERANCE: f64 = 1e-13;
+const MAX_ITERATIONS: usize = 60;
+
+impl<'a> ShapeSolver<'a> {
+    /// A solver for `gait` on `formation`, starting from the flat pose.
+    pub fn new(formation: &'a Formation, gait: &'a Gait) -> Self {
+        let cells = formation.cells();
+        let root = (0..cells.len())
+            .min_by(|&p, &q| {
+                let (a, b) = (formation.flat_position(p), formation.flat_position(q));
+                a[0].hypot(a[1]).total_cmp(&b[0].hypot(b[1]))
+            })
+            .unwrap_or(0);
+        let mut adjacency = vec![Vec::new(); cells.len()];
+        for (k, m) in formation.jms().iter().enumerate() {
+            adjacency[m.from].push(k);
+            adjacency[m.to].push(k);
+        }
+        let mut seen = vec![false; cells.len()];
+        let mut used = vec![false; formation.jms().len()];
+        let mut tree = Vec::new();
+        let mut queue = VecDeque::from([root]);
+        seen[root] = true;
+        while let Some(c) = queue.pop_front() {
+            for &k in &adjacency[c] {
+                let m = &formation.jms()[k];
+                let other = if m.from == c { m.to } else { m.from };
+                if !seen[other] {
+                    seen[other] = true;
+                    used[k] = true;
+                    tree.push((k, c, other));
+                    queue.push_back(other);
+                }
+            }
+        }
+        let loops = (0..formation.jms().len()).filter(|&k| !used[k]).collect();
+        let mut unknowns = Vec::new();
+        let mut stiffness = Vec::new();
+        let morph = &formation.morphology;
+        for k in 0..formation.jms().len() {
+            unknowns.push((k, Slot::Roll1));
+            unknowns.push((k, Slot::Roll2));
+            stiffness.extend([morph.roll_stiffness; 2]);
+            if gait.wave(k).is_none() {
+                unknowns.push((k, Slot::Yaw1));
+                unknowns.push((k, Slot::Yaw2));
+                stiffness.extend([morph.yaw_hold_stiffness; 2]);
+            }
+        }
+        let n = unknowns.len();
+        Self {
+            formation,
+            gait,
+            tree,
+            loops,
+            unknowns,
+            stiffness,
+            q: DVector::zeros(n),
+        }
+    }
+
+    /// Number of closure equations (six per loop).
+    pub fn equations(&self) -> usize {
+        6 * self.loops.len()
+    }
+
+    /// Number of free angles.
+    pub fn unknowns(&self) -> usize {
+        self.unknowns.len()
+    }
+
+    /// The hinge angles of every JM at time `t` for free angles `q`; the commanded part
+    /// scaled by `scale` (1 for the gait itself, less for a continuation step).
+    fn angles(&self, t: f64, q: &DVector<f64>, scale: f64) -> Vec<JmAngles> {
+        let mut angles: Vec<JmAngles> = (0..self.formation.jms().len())
+            .map(|k| match self.gait.targets(k, t) {
+                JointTargets::Active { pitch, yaw } => JmAngles {
+                    pitch_1: scale * pitch,
+                    pitch_2: scale * pitch,
+                    yaw_1: scale * yaw,
+                    yaw_2: scale * yaw,
+                    ..Default::default()
+                },
+                JointTargets::Inactive => JmAngles::default(),
+            })
+            .collect();
+        for (value, &(k, slot)) in q.iter().zip(&self.unknowns) {
+            let a = &mut angles[k];
+            match slot {
+                Slot::Roll1 => a.roll_1 = *value,
+                Slot::Roll2 => a.roll_2 = *value,
+                Slot::Yaw1 => a.yaw_1 = *value,
+                Slot::Yaw2 => a.yaw_2 = *value,
+            }
+        }
+        angles
+    }
+
+    /// CM poses relative to the root CM and the loop-closure residual (m, rotations
+    /// times the spacing) for given hinge angles.
+    fn forward(&self, angles: &[JmAngles]) -> (Vec<Isometry3<f64>>, DVector<f64>) {
+        let f = self.formation;
+        let m = &f.morphology;
+        let jm = |k: usize| transforms(m, f.jms()[k].direction, &angles[k]).0;
+        let mut poses = vec![Isometry3::identity(); f.cells().len()];
+        for &(k, parent, child) in &self.tree {
+            let t = jm(k);
+            poses[child] = if f.jms()[k].from == parent {
+                poses[parent] * t
+            } else {
+                poses[parent] * t.inverse()
+            };
+        }
+        let s = m.spacing();
+        let mut r = DVector::zeros(self.equations());
+        for (n, &k) in self.loops.iter().enumerate() {
+            let jmk = &f.jms()[k];
+            let predicted = poses[jmk.from] * jm(k);
+            let gap = poses[jmk.to].inverse() * predicted;
+            let dp = gap.translation.vector;
+            let dr = gap.rotation.scaled_axis() * s;
+            r.fixed_rows_mut::<3>(6 * n).copy_from(&dp);
+            r.fixed_rows_mut::<3>(6 * n + 3).copy_from(&dr);
+        }
+        (poses, r)
+    }
+
+    fn energy_of(&self, q: &DVector<f64>) -> f64 {
+        0.5 * q
+            .iter()
+            .zip(&self.stiffness)
+            .map(|(q, k)| k * q * q)
+            .sum::<f64>()
+    }
+
+    fn residual(&self, t: f64, q: &DVector<f64>, scale: f64) -> DVector<f64> {
+        self.forward(&self.angles(t, q, scale)).1
+    }
+
+    /// Newton iterations of the least-energy closure from `self.q`. Returns the
+    /// residual norm reached and the iterations used.
+    fn newton(&mut self, t: f64, scale: f64) -> (f64, usize) {
+        let n = self.unknowns();
+        let e = self.equations();
+        if e == 0 {
+            self.q.fill(0.0);
+            return (0.0, 0);
+        }
+        let winv = DVector::from_iterator(n, self.stiffness.iter().map(|k| 1.0 / k));
+        let mut q = self.q.clone();
+        let mut g = self.residual(t, &q, scale);
+        let mut best = (g.norm(), q.clone());
+        let mut mu = 0.0;
+        let mut iterations = 0;
+        let h = 1e-6;
+        while iterations < MAX_ITERATIONS {
+            iterations += 1;
+            let mut jac = DMatrix::zeros(e, n);
+            for c in 0..n {
+                let mut qp = q.clone();
+                qp[c] += h;
+                let mut qm = q.clone();
+                qm[c] -= h;
+                let col = (self.residual(t, &qp, scale) - self.residual(t, &qm, scale)) / (2.0 * h);
+                jac.set_column(c, &col);
+            }
+            // SQP step to the least-energy point of the linearised closure:
+            // q_new = W^-1 J^T (J W^-1 J^T)^-1 (J q - g), with a backtracking line search
+            // on the merit E + rho |g| (rho above the multipliers' norm).
+            let jw = DMatrix::from_fn(e, n, |r, c| jac[(r, c)] * winv[c]);
+            let mut a = &jw * jac.transpose();
+            let diag_mean = (0..e).map(|i| a[(i, i)]).sum::<f64>() / e as f64;
+            for i in 0..e {
+                a[(i, i)] += mu * diag_mean.max(1e-30);
+            }
+            let Some(chol) = a.cholesky() else {
+                mu = (mu * 100.0).max(1e-12);
+                continue;
+            };
+            let lambda = chol.solve(&(&jac * &q - &g));
+            let step = jw.transpose() * &lambda - &q;
+            if g.norm() <= TOLERANCE && step.norm() < 1e-8 {
+                break;
+            }
+            let rho = 2.0 * lambda.norm() + 1e-9;
+            let merit = |q: &DVector<f64>, g: &DVector<f64>| self.energy_of(q) + rho * g.norm();
+            let current = merit(&q, &g);
+            let mut alpha = 1.0;
+            let mut accepted = false;
+            for _ in 0..30 {
+                // Second-order correction: back onto the closure with the same Jacobian.
+                let mut q_new = &q + &step * alpha;
+                let mut g_new = self.residual(t, &q_new, scale);
+                for _ in 0..2 {
+                    let q_corr = &q_new - jw.transpose() * chol.solve(&g_new);
+                    let g_corr = self.residual(t, &q_corr, scale);
+                    if g_corr.norm() < g_new.norm() {
+                        q_new = q_corr;
+                        g_new = g_corr;
+                    }
+                }
+                if g_new.norm().is_finite()
+                    && (merit(&q_new, &g_new) <= current - 1e-4 * alpha * rho * g.norm()
+                        || g_new.norm() <= TOLERANCE)
+                {
+                    q = q_new;
+                    g = g_new;
+                    accepted = true;
+                    break;
+                }
+                alpha *= 0.5;
+            }
+            let norm = g.norm();
+            if norm < best.0 || (norm <= TOLERANCE) {
+                best = (norm, q.clone());
+            }
+            if !accepted {
+                mu = (mu * 100.0).max(1e-12);
+                if mu > 1e6 {
+                    break;
+                }
+            } else if norm <= TOLERANCE && step.norm() * alpha < 1e-12 {
+                break;
+            }
+        }
+        self.q = best.1;
+        (best.0, iterations)
+    }
+
+    /// The mesh shape at time `t` s.
+    pub fn solve(&mut self, t: f64) -> MeshShape {
+        let start = self.q.clone();
+        let (mut norm, mut iterations) = self.newton(t, 1.0);
+        if norm > 1e-9 {
+            // Continuation from the flat pose in steps of the commanded amplitude.
+            self.q = DVector::zeros(self.unknowns());
+            let mut total = 0;
+            for step in 1..=8 {
+                let (nrm, it) = self.newton(t, step as f64 / 8.0);
+                total += it;
+                norm = nrm;
+            }
+            iterations += total;
+            if norm > 1e-9 {
+                // Keep the better of the two attempts.
+                let mut other = self.clone();
+                other.q = start;
+                let (n2, _) = other.newton(t, 1.0);
+                if n2 < norm {
+                    self.q = other.q;
+                }
+            }
+        }
+        self.shape_at(t, iterations)
+    }
+
+    fn shape_at(&self, t: f64, iterations: usize) -> MeshShape {
+        let f = self.formation;
+        let m = &f.morphology;
+        let angles = self.angles(t, &self.q, 1.0);
+        let (poses, r) = self.forward(&angles);
+        let mut jms: Vec<Isometry3<f64>> = f
+            .jms()
+            .iter()
+            .enumerate()
+            .map(|(k, jm)| poses[jm.from] * transforms(m, jm.direction, &angles[k]).1)
+            .collect();
+        let mut cms = poses;
+        let total = f.mass();
+        let mut com = Vector3::zeros();
+        for p in &cms {
+            com += p.translation.vector * (m.cm_mass / total);
+        }
+        for p in &jms {
+            com += p.translation.vector * (m.jm_mass / total);
+        }
+        for p in cms.iter_mut().chain(jms.iter_mut()) {
+            p.translation.vector -= com;
+        }
+        let s = m.spacing();
+        let (mut rm, mut rr): (f64, f64) = (0.0, 0.0);
+        for n in 0..self.loops.len() {
+            rm = rm.max(r.fixed_rows::<3>(6 * n).norm());
+            rr = rr.max(r.fixed_rows::<3>(6 * n + 3).norm() / s);
+        }
+        let energy = 0.5
+            * self
+                .q
+                .iter()
+                .zip(&self.stiffness)
+                .map(|(q, k)| k * q * q)
+                .sum::<f64>();
+        MeshShape {
+            t,
+            cms,
+            jms,
+            angles,
+            residual_m: rm,
+            residual_rad: rr,
+            energy,
+            iterations,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::formation::Direction;
+
+    #[test]
+    fn imc_has_24_closure_equations_and_36_free_angles() {
+        let f = Formation::imc();
+        let g = Gait::preset("fig9a", &f).unwrap();
+        let s = ShapeSolver::new(&f, &g);
+        assert_eq!(s.equations(), 24);
+        assert_eq!(s.unknowns(), 36);
+    }
+
+    #[test]
+    fn fig9a_closes_its_loops_with_small_hinge_angles() {
+        let f = Formation::imc();
+        let g = Gait::preset("fig9a", &f).unwrap();
+        let mut solver = ShapeSolver::new(&f, &g);
+        for k in 0..=16 {
+            let t = k as f64 * g.period() / 16.0;
+            let shape = solver.solve(t);
+            assert!(shape.residual_m < 1e-9, "t = {t}: {} m", shape.residual_m);
+            assert!(
+                shape.residual_rad < 1e-9,
+                "t = {t}: {} rad",
+                shape.residual_rad
+            );
+            assert!(shape.max_passive_angle(&f, &g) < 0.2);
+        }
+    }
+
+    /// Largest orientation difference between CMs at the same position along the
+    /// parallel active chains (the rows of a Y-chain gait), rad.
+    fn orientation_spread(f: &Formation, shape: &MeshShape) -> f64 {
+        let mut max: f64 = 0.0;
+        for chain in f.chains_along(Direction::X) {
+            let r0 = shape.cms[chain.cells[0]].rotation;
+            for &c in &chain.cells[1..] {
+                max = max.max(r0.angle_to(&shape.cms[c].rotation));
+            }
+        }
+        max
+    }
+
+    #[test]
+    fn parallel_chains_turn_nearly_alike_in_fig9a() {
+        // The least-energy shape fans the chains slightly (a few mrad, docs/kinematics.md);
+        // the gait turns CMs by tens of mrad.
+        let f = Formation::imc();
+        let g = Gait::preset("fig9a", &f).unwrap();
+        let mut solver = ShapeSolver::new(&f, &g);
+        for k in 0..8 {
+            let shape = solver.solve(0.37 + k as f64 * 0.5);
+            let spread = orientation_spread(&f, &shape);
+            assert!(spread < 0.02, "t = {}: {spread} rad", shape.t);
+        }
+    }
+
+    #[test]
+    fn pitch_only_gait_keeps_chains_translated_copies() {
+        // With A_h = 0 the chains bend in their own vertical planes only: the
+        // loops close with every passive hinge at zero, and CMs along a row turn alike.
+        let f = Formation::imc();
+        let g = Gait::preset("pedal", &f).unwrap();
+        let mut solver = ShapeSolver::new(&f, &g);
+        for k in 0..6 {
+            let shape = solver.solve(k as f64 * 0.3);
+            assert!(shape.residual_m < 1e-9);
+            assert!(orientation_spread(&f, &shape) < 1e-6);
+            assert!(shape.energy < 1e-12, "{}", shape.energy);
+        }
+    }
+
+    #[test]
+    fn rows_one_and_three_mirror_each_other_in_fig9a() {
+        let f = Formation::imc();
+        let g = Gait::preset("fig9a", &f).unwrap();
+        let mut solver = ShapeSolver::new(&f, &g);
+        let shape = solver.solve(0.5);
+        let angle = |a: &str, b: &str| {
+            let (a, b) = (f.cell_index(a).unwrap(), f.cell_index(b).unwrap());
+            shape.cms[a].rotation.angle_to(&shape.cms[b].rotation)
+        };
+        assert!((angle("M11", "M13") - angle("M31", "M33")).abs() < 1e-6);
+    }
+}

@@ -1,0 +1,105 @@
+//! One JM between two CMs as a chain of hinges (DESIGN.md section 1, Fig. 3).
+//!
+//! From CM A (lower grid index) to CM B, in the JM's local frame (x along the JM from A
+//! to B, z up, y = z x x): half a CM to A's face; the passive roll hinge (about x); the
+//! universal joint k1, yaw then pitch; the JM link; the universal joint k2, pitch then
+//! yaw; the passive roll hinge next to B; half a CM to B's centre.
+//!
+//! Sign convention (fixed by us, the paper gives none; DESIGN.md section 2): a positive
+//! pitch raises B (turns x towards +z); a positive yaw turns x towards the gait frame's +x
+//! (the local -y). With it, sigma = 0.5 pi moves the robot towards gait x < 0, the
+//! paper's statement for Fig. 9 (see docs/kinematics.md).
+
+use crate::formation::{Direction, Morphology};
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+
+/// The six hinge angles of one JM, rad.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct JmAngles {
+    /// Passive roll hinge next to CM A (T_1), rad.
+    pub roll_1: f64,
+    /// Yaw of universal joint k1, rad.
+    pub yaw_1: f64,
+    /// Pitch of universal joint k1, rad.
+    pub pitch_1: f64,
+    /// Pitch of universal joint k2, rad.
+    pub pitch_2: f64,
+    /// Yaw of universal joint k2, rad.
+    pub yaw_2: f64,
+    /// Passive roll hinge next to CM B (T_2), rad.
+    pub roll_2: f64,
+}
+
+/// The rotation from a JM's local frame to the body frame (x_local along the JM).
+pub fn local_frame(direction: Direction) -> UnitQuaternion<f64> {
+    match direction {
+        Direction::X => UnitQuaternion::identity(),
+        Direction::Y => {
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::FRAC_PI_2)
+        }
+    }
+}
+
+/// The transforms of a JM: CM B in CM A's frame, and the JM link's midpoint in A's frame.
+pub fn transforms(
+    m: &Morphology,
+    direction: Direction,
+    q: &JmAngles,
+) -> (Isometry3<f64>, Isometry3<f64>) {
+    let x = Vector3::x_axis();
+    let y = Vector3::y_axis();
+    let z = Vector3::z_axis();
+    let tr =
+        |d: f64| Isometry3::from_parts(Translation3::new(d, 0.0, 0.0), UnitQuaternion::identity());
+    let rot = |axis, a: f64| {
+        Isometry3::from_parts(
+            Translation3::identity(),
+            UnitQuaternion::from_axis_angle(axis, a),
+        )
+    };
+    let half_cm = 0.5 * m.cm_size;
+    let half_link = 0.5 * m.jm_length;
+    let first =
+        tr(half_cm) * rot(&x, q.roll_1) * rot(&z, -q.yaw_1) * rot(&y, -q.pitch_1) * tr(half_link);
+    let second =
+        tr(half_link) * rot(&y, -q.pitch_2) * rot(&z, -q.yaw_2) * rot(&x, q.roll_2) * tr(half_cm);
+    let c = Isometry3::from_parts(Translation3::identity(), local_frame(direction));
+    let ci = c.inverse();
+    (c * first * second * ci, c * first * ci)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn straight_jm_is_one_spacing_along_its_direction() {
+        let m = Morphology::default();
+        let (b, mid) = transforms(&m, Direction::Y, &JmAngles::default());
+        assert!((b.translation.vector - Vector3::new(0.0, m.spacing(), 0.0)).norm() < 1e-15);
+        assert!((mid.translation.vector.y - 0.5 * m.spacing()).abs() < 1e-15);
+    }
+
+    #[test]
+    fn positive_pitch_raises_and_positive_yaw_turns_to_gait_x() {
+        let m = Morphology::default();
+        let q = JmAngles {
+            pitch_1: 0.1,
+            pitch_2: 0.1,
+            ..Default::default()
+        };
+        let (b, _) = transforms(&m, Direction::Y, &q);
+        assert!(b.translation.vector.z > 0.0);
+        // Both joints turn the same way: CM B is turned by twice the joint angle.
+        assert!((b.rotation.angle() - 0.2).abs() < 1e-12);
+        let q = JmAngles {
+            yaw_1: 0.1,
+            yaw_2: 0.1,
+            ..Default::default()
+        };
+        let (b, _) = transforms(&m, Direction::Y, &q);
+        assert!(b.translation.vector.x > 0.0, "Y-chain: gait x = X_b");
+        let (b, _) = transforms(&m, Direction::X, &q);
+        assert!(b.translation.vector.y < 0.0, "X-chain: gait x = -Y_b");
+    }
+}
