@@ -1,1 +1,46 @@
-fn main() {}
+//! `wormesh`: the command-line program of the wormesh toolkit.
+
+mod commands;
+mod input;
+mod output;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// Flatworm-like mesh robots (WORMESH-II): formations, gaits, kinematics.
+#[derive(Debug, Parser)]
+#[command(name = "wormesh", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Predict a gait's motion with the locomotion kinematics (Eqs. 2-9).
+    Predict(commands::predict::Args),
+    /// Gaits: show one as the paper's per-JM tables.
+    #[command(subcommand)]
+    Gait(commands::gait::GaitCommand),
+    /// List the gait presets (the paper's gaits).
+    Presets,
+    /// Solve the mesh shape (closed loops) of a gait over one cycle.
+    Shape(commands::shape::Args),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Predict(args) => commands::predict::run(&args),
+        Command::Gait(cmd) => commands::gait::run(&cmd),
+        Command::Presets => commands::presets::run(),
+        Command::Shape(args) => commands::shape::run(&args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -71,19 +71,23 @@ fn product(s: &str) -> Option<f64> {
     Some(sign * value)
 }
 
-/// Writes an angle as a multiple of pi when it is one to 1e-9 (e.g. `0.24pi`), else in radians.
+/// Writes an angle as a multiple or fraction of pi when it is one (`0.24pi`, `pi/60`,
+/// `-pi/64`), else in radians with four decimals.
 pub fn format_pi(rad: f64) -> String {
     let k = rad / PI;
+    if k.abs() < 1e-12 {
+        return "0".to_string();
+    }
+    let n = (1.0 / k).round();
+    if n.abs() >= 5.0 && n.abs() <= 1000.0 && (k - 1.0 / n).abs() < 1e-12 {
+        let sign = if n < 0.0 { "-" } else { "" };
+        return format!("{sign}pi/{}", n.abs());
+    }
     let r = (k * 1e4).round() / 1e4;
     if (k - r).abs() < 1e-9 {
-        if r == 0.0 {
-            "0".to_string()
-        } else {
-            format!("{r}pi")
-        }
-    } else {
-        format!("{rad:.6} rad")
+        return format!("{r}pi");
     }
+    format!("{rad:.4} rad")
 }
 
 #[cfg(test)]
@@ -121,6 +125,8 @@ mod tests {
     fn formats_pi_multiples() {
         assert_eq!(format_pi(0.24 * PI), "0.24pi");
         assert_eq!(format_pi(0.0), "0");
-        assert!(format_pi(PI / 64.0).contains("rad"));
+        assert_eq!(format_pi(PI / 64.0), "pi/64");
+        assert_eq!(format_pi(-PI / 60.0), "-pi/60");
+        assert_eq!(format_pi(1.0), "1.0000 rad");
     }
 }

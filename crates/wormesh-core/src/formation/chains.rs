@@ -148,31 +148,6 @@ pub(super) fn build(cells: &[Cell]) -> (Vec<JointModule>, Vec<Chain>) {
     (jms, chains)
 }
 
-#[cfg(test)]
-mod tests {
-    use crate::formation::Formation;
-
-    #[test]
-    fn imc_names_follow_the_paper() {
-        let f = Formation::imc();
-        let name = |k: usize| f.cells()[k].name();
-        let y1 = f.jm_by_name("Mjy1").unwrap();
-        assert_eq!((name(y1.from), name(y1.to)), ("M11".into(), "M21".into()));
-        let y2 = f.jm_by_name("Mjy2").unwrap();
-        assert_eq!(
-            (name(y2.from), name(y2.to), y2.position),
-            ("M21".into(), "M31".into(), 2)
-        );
-        let x4 = f.jm_by_name("Mjx4").unwrap();
-        assert_eq!((name(x4.from), name(x4.to)), ("M22".into(), "M23".into()));
-        assert_eq!(y1.joint_names()[0], "PY_11");
-        assert_eq!(x4.joint_names()[3], "YX_42");
-        let labels: Vec<String> = f.chains().iter().map(|c| c.label(f.cells())).collect();
-        assert!(labels.contains(&"M11-M12-M13".to_string()));
-        assert!(labels.contains(&"M12-M22-M32".to_string()));
-    }
-}
-
 impl Direction {
     /// Body-frame (X_b, Y_b) to gait-frame (x, y) coordinates when the chains along `self`
     /// are active (DESIGN.md section 1): for Y-chains the identity; for X-chains y = X_b and
@@ -198,5 +173,30 @@ impl Direction {
             Self::Y => 0.0,
             Self::X => -std::f64::consts::FRAC_PI_2,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::formation::Formation;
+
+    #[test]
+    fn imc_names_follow_the_paper() {
+        let f = Formation::imc();
+        let name = |k: usize| f.cells()[k].name();
+        let y1 = f.jm_by_name("Mjy1").unwrap();
+        assert_eq!((name(y1.from), name(y1.to)), ("M11".into(), "M21".into()));
+        let y2 = f.jm_by_name("Mjy2").unwrap();
+        assert_eq!(
+            (name(y2.from), name(y2.to), y2.position),
+            ("M21".into(), "M31".into(), 2)
+        );
+        let x4 = f.jm_by_name("Mjx4").unwrap();
+        assert_eq!((name(x4.from), name(x4.to)), ("M22".into(), "M23".into()));
+        assert_eq!(y1.joint_names()[0], "PY_11");
+        assert_eq!(x4.joint_names()[3], "YX_42");
+        let labels: Vec<String> = f.chains().iter().map(|c| c.label(f.cells())).collect();
+        assert!(labels.contains(&"M11-M12-M13".to_string()));
+        assert!(labels.contains(&"M12-M22-M32".to_string()));
     }
 }

@@ -285,10 +285,10 @@ impl Gait {
                             joint.to_degrees()
                         ),
                         format!(
-                            "at most the {what} limit {:.1} deg per universal joint ({} basis: {})",
+                            "at most the {what} limit {:.1} deg per universal joint ({:.1} deg in the {} basis)",
                             lim.to_degrees(),
+                            basis.from_joint(lim).to_degrees(),
                             basis.name(),
-                            crate::angle::format_pi(basis.from_joint(lim))
                         ),
                     ))
                 } else {

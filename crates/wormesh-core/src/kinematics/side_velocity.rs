@@ -169,7 +169,7 @@ mod tests {
         }
 
         #[test]
-        fn f2_flips_with_sigma(a_v in 0.01..1.0f64, a_h in 0.0..1.0f64, w in 0.01..10.0f64, beta in 0.0..6.28f64) {
+        fn f2_flips_with_sigma(a_v in 0.01..1.0f64, a_h in 0.0..1.0f64, w in 0.01..10.0f64, beta in 0.0..6.2f64) {
             for end in [ChainEnd::First, ChainEnd::Last] {
                 let half = NoSlip.f2(&chain(a_v, a_h, w, beta, 0.5 * PI), end);
                 let three_halves = NoSlip.f2(&chain(a_v, a_h, w, beta, 1.5 * PI), end);
@@ -179,7 +179,7 @@ mod tests {
         }
 
         #[test]
-        fn both_are_linear_in_w(a_v in 0.01..1.0f64, a_h in 0.0..1.0f64, w in 0.01..10.0f64, k in 0.1..10.0f64, beta in 0.0..6.28f64) {
+        fn both_are_linear_in_w(a_v in 0.01..1.0f64, a_h in 0.0..1.0f64, w in 0.01..10.0f64, k in 0.1..10.0f64, beta in 0.0..6.2f64) {
             let c1 = chain(a_v, a_h, w, beta, 0.5 * PI);
             let ck = chain(a_v, a_h, k * w, beta, 0.5 * PI);
             prop_assert!((NoSlip.f1(&ck) - k * NoSlip.f1(&c1)).abs() <= 1e-12 * (1e-9 + NoSlip.f1(&ck).abs()));

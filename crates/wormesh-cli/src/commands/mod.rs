@@ -1,0 +1,6 @@
+//! One module per subcommand.
+
+pub mod gait;
+pub mod predict;
+pub mod presets;
+pub mod shape;

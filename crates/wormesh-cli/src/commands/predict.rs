@@ -1,0 +1,160 @@
+//! `wormesh predict`: the kinematic prediction of a gait (Eqs. 2-9).
+
+use crate::input::GaitArgs;
+use crate::output::write_trajectory_csv;
+use anyhow::{ensure, Result};
+use serde_json::json;
+use std::path::PathBuf;
+use wormesh_core::kinematics::{predict, NoSlip, Prediction};
+use wormesh_core::{Formation, Gait};
+
+/// Options of `wormesh predict`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    #[command(flatten)]
+    pub gait: GaitArgs,
+    /// Wave cycles to predict.
+    #[arg(long, default_value_t = 10.0)]
+    pub cycles: f64,
+    /// Trajectory samples per cycle.
+    #[arg(long, default_value_t = 20)]
+    pub samples_per_cycle: usize,
+    /// Output directory for trajectory.csv [default: out/predict/<gait>].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Print one JSON object instead of the text summary.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Runs `wormesh predict`.
+pub fn run(args: &Args) -> Result<()> {
+    ensure!(
+        args.cycles.is_finite() && args.cycles > 0.0 && args.cycles <= 1e6,
+        "`--cycles` = {} is out of range: allowed a number in (0, 1e6]",
+        args.cycles
+    );
+    ensure!(
+        (1..=10_000).contains(&args.samples_per_cycle),
+        "`--samples-per-cycle` = {} is out of range: allowed 1..=10000",
+        args.samples_per_cycle
+    );
+    let (formation, gait) = args.gait.load()?;
+    let p = predict(
+        &formation,
+        &gait,
+        &NoSlip,
+        args.cycles,
+        args.samples_per_cycle,
+    );
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("out/predict").join(&gait.name));
+    let csv = out.join("trajectory.csv");
+    write_trajectory_csv(&csv, &p.trajectory)?;
+    let summary = summary_json(&formation, &gait, &p, &csv);
+    std::fs::write(
+        out.join("summary.json"),
+        serde_json::to_string_pretty(&summary)? + "\n",
+    )?;
+    if args.json {
+        println!("{}", serde_json::to_string(&summary)?);
+    } else {
+        print_summary(&formation, &gait, &p, &csv);
+    }
+    Ok(())
+}
+
+/// Metres to millimetres (and -0 to 0, so that JSON shows 0).
+fn mm(v: f64) -> f64 {
+    v * 1e3 + 0.0
+}
+
+/// The JSON summary (keys shared with the engines' summaries).
+pub fn summary_json(
+    formation: &Formation,
+    gait: &Gait,
+    p: &Prediction,
+    csv: &std::path::Path,
+) -> serde_json::Value {
+    let t = &p.twist;
+    json!({
+        "gait": gait.name,
+        "formation": formation.name,
+        "active": format!("{:?}", gait.active).to_lowercase(),
+        "model": p.model,
+        "mechanism": gait.mechanism.name(),
+        "v_x_mm_s": mm(t.v_x),
+        "v_y_mm_s": mm(t.v_y),
+        "speed_mm_s": mm(t.v_x.hypot(t.v_y)),
+        "direction_deg": (t.v_y + 0.0).atan2(t.v_x + 0.0).to_degrees(),
+        "omega_deg_s": t.omega.to_degrees() + 0.0,
+        "heading_deg_per_cycle": p.heading_per_cycle().to_degrees() + 0.0,
+        "turning_radius_mm": p.turning_radius().map(mm),
+        "icr_mm": p.icr().map(|c| [mm(c[0]), mm(c[1])]),
+        "V_L_mm_s": mm(p.sides.v_l),
+        "V_R_mm_s": mm(p.sides.v_r),
+        "V_chains_mm_s": p.sides.v_chains.iter().map(|v| mm(*v)).collect::<Vec<_>>(),
+        "first_ends_mm_per_cycle": mm(p.sides.v_l.abs() * p.period),
+        "last_ends_mm_per_cycle": mm(p.sides.v_r.abs() * p.period),
+        "a_mm": mm(p.geometry.a),
+        "b_mm": mm(p.geometry.b),
+        "c_mm": mm(p.geometry.c),
+        "cycles": p.cycles,
+        "period_s": p.period,
+        "trajectory_csv": csv.display().to_string(),
+    })
+}
+
+fn print_summary(formation: &Formation, gait: &Gait, p: &Prediction, csv: &std::path::Path) {
+    let t = &p.twist;
+    println!(
+        "wormesh predict: {} on {} ({})",
+        gait.name, formation.name, gait.description
+    );
+    println!(
+        "  model {}, {} mechanism; period {:.3} s, {} cycles",
+        p.model,
+        gait.mechanism.name(),
+        p.period,
+        p.cycles
+    );
+    println!(
+        "  body velocity (gait frame: y along the active {:?}-chains)",
+        gait.active
+    );
+    println!("    v_x   {:>9.4} mm/s   (transverse)", mm(t.v_x));
+    println!("    v_y   {:>9.4} mm/s   (along the chains)", mm(t.v_y));
+    println!(
+        "    speed {:>9.4} mm/s, direction {:.1} deg from x",
+        mm(t.v_x.hypot(t.v_y)),
+        t.v_y.atan2(t.v_x).to_degrees()
+    );
+    println!(
+        "    omega {:>9.5} deg/s, {:.4} deg per cycle",
+        t.omega.to_degrees(),
+        p.heading_per_cycle().to_degrees()
+    );
+    match p.turning_radius() {
+        Some(r) => println!("    turning radius {:.1} mm", mm(r)),
+        None => println!("    turning radius: none (straight)"),
+    }
+    let chains: Vec<String> = p
+        .sides
+        .v_chains
+        .iter()
+        .map(|v| format!("{:.4}", mm(*v)))
+        .collect();
+    println!(
+        "  side velocities (Eqs. 6-7): V_L {:.4}, V_R {:.4}, V_F/M/B [{}] mm/s",
+        mm(p.sides.v_l),
+        mm(p.sides.v_r),
+        chains.join(", ")
+    );
+    println!(
+        "  wrote {} ({} samples, ground frame, mm)",
+        csv.display(),
+        p.trajectory.len()
+    );
+}

@@ -1,0 +1,125 @@
+//! Bad input: a clear message naming the field and the value, and a non-zero exit.
+
+mod common;
+use common::*;
+
+fn predict_fails(test: &str, files: &[(&str, &str)], args: &[&str], wants: &[&str]) {
+    let dir = scratch(test);
+    for (name, text) in files {
+        std::fs::write(dir.join(name), text).unwrap();
+    }
+    let mut all = vec!["predict"];
+    all.extend_from_slice(args);
+    let err = failure(&dir, &all);
+    for want in wants {
+        assert!(err.contains(want), "`{want}` not in: {err}");
+    }
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn malformed_gait_toml() {
+    predict_fails(
+        "toml",
+        &[("g.toml", "beta = = 1\n")],
+        &["--gait", "g.toml"],
+        &["malformed TOML", "g.toml"],
+    );
+}
+
+#[test]
+fn unknown_gait_field() {
+    predict_fails(
+        "field",
+        &[("g.toml", "preset = \"fig9a\"\nbeeta = 1\n")],
+        &["--gait", "g.toml"],
+        &["beeta"],
+    );
+}
+
+#[test]
+fn nan_in_a_gait_and_in_a_formation() {
+    predict_fails(
+        "nan-gait",
+        &[],
+        &["--gait", "fig9a", "--set", "beta=nan"],
+        &["beta", "nan"],
+    );
+    predict_fails(
+        "nan-gait-file",
+        &[("g.toml", "preset = \"fig9a\"\nsigma = nan\n")],
+        &["--gait", "g.toml"],
+        &["sigma", "NaN"],
+    );
+    predict_fails(
+        "nan-formation",
+        &[("f.toml", "cm_size_mm = nan\n")],
+        &["--gait", "fig9a", "--formation", "f.toml"],
+        &["cm_size_mm", "NaN", "allowed"],
+    );
+}
+
+#[test]
+fn unknown_preset_jm_and_parameter_names() {
+    predict_fails("preset", &[], &["--gait", "fig10"], &["fig10", "fig9a"]);
+    predict_fails(
+        "jm",
+        &[],
+        &["--gait", "fig9a", "--set", "Mjx9.A_h=0.1"],
+        &["Mjx9", "Mjy1"],
+    );
+    predict_fails(
+        "param",
+        &[],
+        &["--gait", "fig9a", "--set", "gamma=0.1"],
+        &["gamma", "A_h"],
+    );
+    predict_fails(
+        "file-preset",
+        &[("g.toml", "preset = \"tabel2\"\n")],
+        &["--gait", "g.toml"],
+        &["tabel2", "table2"],
+    );
+}
+
+#[test]
+fn amplitude_beyond_the_joint_limit() {
+    predict_fails(
+        "limit",
+        &[],
+        &["--gait", "table3", "--set", "A_v=0.8pi"],
+        &["A_v", "0.8pi", "72.00 deg per joint", "60.0 deg"],
+    );
+    predict_fails(
+        "delta",
+        &[],
+        &["--gait", "table2", "--set", "Delta=0.75pi"],
+        &["Delta", "0.75pi", "[0, 0.5pi]"],
+    );
+}
+
+#[test]
+fn disconnected_formation() {
+    predict_fails(
+        "disconnected",
+        &[("f.toml", "layout = \"\"\"\n##.\n...\n.##\n\"\"\"\n")],
+        &["--gait", "fig9a", "--formation", "f.toml"],
+        &["not connected", "M32", "M11"],
+    );
+}
+
+#[test]
+fn bad_cycles_are_rejected() {
+    predict_fails(
+        "cycles",
+        &[],
+        &["--gait", "fig9a", "--cycles", "NaN"],
+        &["--cycles", "NaN"],
+    );
+    predict_fails(
+        "cycles0",
+        &[],
+        &["--gait", "fig9a", "--cycles", "0"],
+        &["--cycles", "0"],
+    );
+}
