@@ -47,3 +47,41 @@ fn every_preset_reports_a_closed_shape() {
         assert_eq!(v["closed"], true, "{name}");
     }
 }
+
+#[test]
+fn gait_targets_writes_joint_and_motor_angles() {
+    let dir = scratch("targets");
+    let out = wormesh(
+        &dir,
+        &[
+            "gait",
+            "targets",
+            "--gait",
+            "table2",
+            "--samples",
+            "16",
+            "-o",
+            "t.csv",
+        ],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(dir.join("t.csv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(header.len(), 1 + 6 * 6);
+    assert!(header.contains(&"PX_11_deg") && header.contains(&"Mjx6_phi2_deg"));
+    let first: Vec<f64> = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(|v| v.parse().unwrap())
+        .collect();
+    // t = 0: yaw of JM 1 = A_h sin(sigma) = 0.06 pi per joint = 10.8 deg.
+    let yaw = header.iter().position(|h| *h == "YX_11_deg").unwrap();
+    assert!((first[yaw] - 10.8).abs() < 1e-6, "{}", first[yaw]);
+    assert_eq!(text.lines().count(), 17);
+}

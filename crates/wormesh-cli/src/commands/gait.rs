@@ -11,12 +11,29 @@ pub enum GaitCommand {
     /// Print the per-JM table (like Tables 2-4): chain, JM, A_v, i*beta, Delta, A_h,
     /// per-joint angles and the motor level side by side.
     Show(GaitArgs),
+    /// Write the joint targets (Eq. 1, every joint of Table 1) and motor targets
+    /// (phi_1, phi_2 of every JM) over one cycle as CSV, in degrees.
+    Targets(TargetsArgs),
+}
+
+/// Options of `wormesh gait targets`.
+#[derive(Debug, clap::Args)]
+pub struct TargetsArgs {
+    #[command(flatten)]
+    pub gait: GaitArgs,
+    /// Instants per cycle.
+    #[arg(long, default_value_t = 64)]
+    pub samples: usize,
+    /// Output CSV [default: out/targets/<gait>.csv].
+    #[arg(long, short = 'o')]
+    pub output: Option<std::path::PathBuf>,
 }
 
 /// Runs a `gait` subcommand.
 pub fn run(cmd: &GaitCommand) -> Result<()> {
     match cmd {
         GaitCommand::Show(args) => show(args),
+        GaitCommand::Targets(args) => targets(args),
     }
 }
 
@@ -116,6 +133,64 @@ fn show(args: &GaitArgs) -> Result<()> {
         "motor level: phi_1 = A_m sin(w t + psi), phi_2 = A_m sin(w t + psi + Delta), A = A_m / 4.8 per JM; \
          the ideal differential of the same motor waves differs from the gait's amplitudes by up to {:.2} deg per JM",
         lossy.to_degrees()
+    );
+    Ok(())
+}
+
+fn targets(args: &TargetsArgs) -> Result<()> {
+    anyhow::ensure!(
+        (1..=100_000).contains(&args.samples),
+        "`--samples` = {} is out of range: allowed 1..=100000",
+        args.samples
+    );
+    let (formation, gait) = args.gait.load()?;
+    let path = args
+        .output
+        .clone()
+        .unwrap_or_else(|| std::path::PathBuf::from(format!("out/targets/{}.csv", gait.name)));
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir)?;
+    }
+    let mut w = csv::Writer::from_path(&path)?;
+    let active: Vec<usize> = (0..formation.jms().len())
+        .filter(|&k| gait.wave(k).is_some())
+        .collect();
+    let mut header = vec!["t_s".to_string()];
+    for &k in &active {
+        let names = formation.jms()[k].joint_names();
+        for n in &names[..4] {
+            header.push(format!("{n}_deg"));
+        }
+        header.push(format!("{}_phi1_deg", formation.jms()[k].name));
+        header.push(format!("{}_phi2_deg", formation.jms()[k].name));
+    }
+    w.write_record(&header)?;
+    for i in 0..args.samples {
+        let t = gait.period() * i as f64 / args.samples as f64;
+        let mut row = vec![format!("{t:.6}")];
+        for &k in &active {
+            if let wormesh_core::gait::JointTargets::Active { pitch, yaw } = gait.targets(k, t) {
+                for a in [pitch, pitch, yaw, yaw] {
+                    row.push(format!("{:.6}", a.to_degrees()));
+                }
+            }
+            match gait.motor_targets(k, t) {
+                Some((p1, p2)) => {
+                    row.push(format!("{:.6}", p1.to_degrees()));
+                    row.push(format!("{:.6}", p2.to_degrees()));
+                }
+                None => row.extend(["".to_string(), "".to_string()]),
+            }
+        }
+        w.write_record(&row)?;
+    }
+    w.flush()?;
+    println!(
+        "wrote {} ({} instants of one {:.3} s cycle; {} active JMs; inactive JMs hold pitch 0 and yaw softly)",
+        path.display(),
+        args.samples,
+        gait.period(),
+        active.len()
     );
     Ok(())
 }

@@ -95,6 +95,7 @@ pub fn run(args: &Args) -> Result<()> {
             "residual_deg": res_rad.to_degrees(),
             "closed": closed,
             "max_passive_angle_deg": max_angle.to_degrees(),
+            "passive_range_deg": formation.morphology.roll_limit.to_degrees(),
             "max_energy_mJ": max_energy * 1e3,
             "max_iterations": iters,
             "samples": args.samples,
@@ -127,6 +128,13 @@ pub fn run(args: &Args) -> Result<()> {
             max_energy * 1e3,
             iters
         );
+        if max_angle > formation.morphology.roll_limit {
+            println!(
+                "  note: passive hinges reach {:.1} deg, beyond the formation's roll range of +/-{:.1} deg",
+                max_angle.to_degrees(),
+                formation.morphology.roll_limit.to_degrees()
+            );
+        }
         println!("  wrote {}", path.display());
     }
     Ok(())

@@ -1,6 +1,6 @@
 //! The loop-closure problem of the mesh and its least-energy solution.
 
-use super::joint_module::{transforms, JmAngles};
+use super::joint_module::{hinge_axes, transforms, JmAngles};
 use crate::formation::Formation;
 use crate::gait::{Gait, JointTargets};
 use nalgebra::{DMatrix, DVector, Isometry3, Vector3};
@@ -9,10 +9,10 @@ use std::collections::VecDeque;
 /// Which free angle an unknown is.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Slot {
-    Roll1,
-    Roll2,
-    Yaw1,
-    Yaw2,
+    Roll1 = 0,
+    Yaw1 = 1,
+    Yaw2 = 2,
+    Roll2 = 3,
 }
 
 /// The mesh at one instant, in the body frame: origin at the centre of mass, axes of the
@@ -64,6 +64,9 @@ pub struct ShapeSolver<'a> {
     unknowns: Vec<(usize, Slot)>,
     /// Spring stiffness of each unknown, N m/rad.
     stiffness: Vec<f64>,
+    /// Per loop and unknown: +1/-1 when the hinge turns the loop's far end relative to
+    /// its near end (the two tree paths and the loop JM itself), else 0.
+    influence: Vec<Vec<f64>>,
     /// The last solution (warm start).
     q: DVector<f64>,
 }
@@ -104,7 +107,26 @@ impl<'a> ShapeSolver<'a> {
                 }
             }
         }
-        let loops = (0..formation.jms().len()).filter(|&k| !used[k]).collect();
+        let loops: Vec<usize> = (0..formation.jms().len()).filter(|&k| !used[k]).collect();
+        // The tree edge above each CM, with +1 when the tree runs along the JM (from -> to).
+        let mut parent_edge: Vec<Option<(usize, usize, f64)>> = vec![None; cells.len()];
+        for &(k, parent, child) in &tree {
+            let sign = if formation.jms()[k].from == parent {
+                1.0
+            } else {
+                -1.0
+            };
+            parent_edge[child] = Some((k, parent, sign));
+        }
+        let path_sign = |mut cell: usize, jm: usize| -> f64 {
+            while let Some((k, parent, sign)) = parent_edge[cell] {
+                if k == jm {
+                    return sign;
+                }
+                cell = parent;
+            }
+            0.0
+        };
         let mut unknowns = Vec::new();
         let mut stiffness = Vec::new();
         let morph = &formation.morphology;
@@ -118,6 +140,22 @@ impl<'a> ShapeSolver<'a> {
                 stiffness.extend([morph.yaw_hold_stiffness; 2]);
             }
         }
+        let influence = loops
+            .iter()
+            .map(|&e| {
+                let (a, b) = (formation.jms()[e].from, formation.jms()[e].to);
+                unknowns
+                    .iter()
+                    .map(|&(k, _)| {
+                        if k == e {
+                            1.0
+                        } else {
+                            path_sign(a, k) - path_sign(b, k)
+                        }
+                    })
+                    .collect()
+            })
+            .collect();
         let n = unknowns.len();
         Self {
             formation,
@@ -126,6 +164,7 @@ impl<'a> ShapeSolver<'a> {
             loops,
             unknowns,
             stiffness,
+            influence,
             q: DVector::zeros(n),
         }
     }
@@ -196,6 +235,42 @@ impl<'a> ShapeSolver<'a> {
         (poses, r)
     }
 
+    /// The closure Jacobian, analytic: a hinge with world axis u through point p turns the
+    /// loop's predicted far end P relative to its CM B, so the gap (in B's frame) moves by
+    /// R_B^T (k u x (P - p)) in position and R_B^T k u in orientation, k = +1, -1 or 0.
+    /// Exact where the loop is closed (the gap's rotation at identity).
+    fn jacobian(&self, angles: &[JmAngles]) -> DMatrix<f64> {
+        let f = self.formation;
+        let m = &f.morphology;
+        let (poses, _) = self.forward(angles);
+        let s = m.spacing();
+        let mut hinges: Vec<[(Vector3<f64>, Vector3<f64>); 4]> = Vec::with_capacity(f.jms().len());
+        for (k, jm) in f.jms().iter().enumerate() {
+            hinges.push(hinge_axes(m, jm.direction, &angles[k], &poses[jm.from]));
+        }
+        let mut jac = DMatrix::zeros(self.equations(), self.unknowns());
+        for (n, &e) in self.loops.iter().enumerate() {
+            let jm = &f.jms()[e];
+            let p_far = (poses[jm.from] * transforms(m, jm.direction, &angles[e]).0)
+                .translation
+                .vector;
+            let rb_t = poses[jm.to].rotation.inverse();
+            for (c, &(k, slot)) in self.unknowns.iter().enumerate() {
+                let sign = self.influence[n][c];
+                if sign == 0.0 {
+                    continue;
+                }
+                let (axis, point) = hinges[k][slot as usize];
+                let u = axis * sign;
+                let dp = rb_t * u.cross(&(p_far - point));
+                let dr = rb_t * u * s;
+                jac.fixed_view_mut::<3, 1>(6 * n, c).copy_from(&dp);
+                jac.fixed_view_mut::<3, 1>(6 * n + 3, c).copy_from(&dr);
+            }
+        }
+        jac
+    }
+
     fn energy_of(&self, q: &DVector<f64>) -> f64 {
         0.5 * q
             .iter()
@@ -211,35 +286,34 @@ impl<'a> ShapeSolver<'a> {
     /// Newton iterations of the least-energy closure from `self.q`. Returns the
     /// residual norm reached and the iterations used.
     fn newton(&mut self, t: f64, scale: f64) -> (f64, usize) {
-        let n = self.unknowns();
         let e = self.equations();
         if e == 0 {
             self.q.fill(0.0);
             return (0.0, 0);
         }
-        let winv = DVector::from_iterator(n, self.stiffness.iter().map(|k| 1.0 / k));
+        let w = DVector::from_column_slice(&self.stiffness);
+        // B: a BFGS model of the Lagrangian's Hessian, starting from the springs' W.
+        let mut b = DMatrix::from_diagonal(&w);
         let mut q = self.q.clone();
         let mut g = self.residual(t, &q, scale);
+        let mut jac = self.jacobian(&self.angles(t, &q, scale));
         let mut best = (g.norm(), q.clone());
         let mut mu = 0.0;
         let mut iterations = 0;
-        let h = 1e-6;
         while iterations < MAX_ITERATIONS {
             iterations += 1;
-            let mut jac = DMatrix::zeros(e, n);
-            for c in 0..n {
-                let mut qp = q.clone();
-                qp[c] += h;
-                let mut qm = q.clone();
-                qm[c] -= h;
-                let col = (self.residual(t, &qp, scale) - self.residual(t, &qm, scale)) / (2.0 * h);
-                jac.set_column(c, &col);
-            }
-            // SQP step to the least-energy point of the linearised closure:
-            // q_new = W^-1 J^T (J W^-1 J^T)^-1 (J q - g), with a backtracking line search
-            // on the merit E + rho |g| (rho above the multipliers' norm).
-            let jw = DMatrix::from_fn(e, n, |r, c| jac[(r, c)] * winv[c]);
-            let mut a = &jw * jac.transpose();
+            // SQP step: the least-energy point of the linearised closure under the model
+            // B, delta = B^-1 (J^T lambda - W q) with (J B^-1 J^T) lambda = J B^-1 W q - g;
+            // a backtracking line search on the merit E + rho |g| (rho above the
+            // multipliers' norm) with a second-order correction back onto the closure.
+            let Some(bchol) = b.clone().cholesky() else {
+                b = DMatrix::from_diagonal(&w);
+                continue;
+            };
+            let binv_jt = bchol.solve(&jac.transpose());
+            let grad = w.component_mul(&q);
+            let binv_grad = bchol.solve(&grad);
+            let mut a = &jac * &binv_jt;
             let diag_mean = (0..e).map(|i| a[(i, i)]).sum::<f64>() / e as f64;
             for i in 0..e {
                 a[(i, i)] += mu * diag_mean.max(1e-30);
@@ -248,22 +322,21 @@ impl<'a> ShapeSolver<'a> {
                 mu = (mu * 100.0).max(1e-12);
                 continue;
             };
-            let lambda = chol.solve(&(&jac * &q - &g));
-            let step = jw.transpose() * &lambda - &q;
-            if g.norm() <= TOLERANCE && step.norm() < 1e-8 {
+            let lambda = chol.solve(&(&jac * &binv_grad - &g));
+            let step = &binv_jt * &lambda - &binv_grad;
+            if g.norm() <= TOLERANCE && step.norm() < 1e-10 {
                 break;
             }
             let rho = 2.0 * lambda.norm() + 1e-9;
             let merit = |q: &DVector<f64>, g: &DVector<f64>| self.energy_of(q) + rho * g.norm();
             let current = merit(&q, &g);
             let mut alpha = 1.0;
-            let mut accepted = false;
+            let mut accepted = None;
             for _ in 0..30 {
-                // Second-order correction: back onto the closure with the same Jacobian.
                 let mut q_new = &q + &step * alpha;
                 let mut g_new = self.residual(t, &q_new, scale);
                 for _ in 0..2 {
-                    let q_corr = &q_new - jw.transpose() * chol.solve(&g_new);
+                    let q_corr = &q_new - &binv_jt * chol.solve(&g_new);
                     let g_corr = self.residual(t, &q_corr, scale);
                     if g_corr.norm() < g_new.norm() {
                         q_new = q_corr;
@@ -274,24 +347,46 @@ impl<'a> ShapeSolver<'a> {
                     && (merit(&q_new, &g_new) <= current - 1e-4 * alpha * rho * g.norm()
                         || g_new.norm() <= TOLERANCE)
                 {
-                    q = q_new;
-                    g = g_new;
-                    accepted = true;
+                    accepted = Some((q_new, g_new));
                     break;
                 }
                 alpha *= 0.5;
             }
-            let norm = g.norm();
-            if norm < best.0 || (norm <= TOLERANCE) {
-                best = (norm, q.clone());
-            }
-            if !accepted {
+            let Some((q_new, g_new)) = accepted else {
                 mu = (mu * 100.0).max(1e-12);
+                b = DMatrix::from_diagonal(&w);
                 if mu > 1e6 {
                     break;
                 }
-            } else if norm <= TOLERANCE && step.norm() * alpha < 1e-12 {
-                break;
+                continue;
+            };
+            // Damped BFGS update (Powell) with the gradient of the Lagrangian.
+            let jac_new = self.jacobian(&self.angles(t, &q_new, scale));
+            let sv = &q_new - &q;
+            let y = (w.component_mul(&q_new) - jac_new.transpose() * &lambda)
+                - (grad - jac.transpose() * &lambda);
+            let bs = &b * &sv;
+            let sbs = sv.dot(&bs);
+            let sy = sv.dot(&y);
+            if sbs > 1e-300 {
+                let theta = if sy >= 0.2 * sbs {
+                    1.0
+                } else {
+                    0.8 * sbs / (sbs - sy)
+                };
+                let r = &y * theta + &bs * (1.0 - theta);
+                let sr = sv.dot(&r);
+                if sr > 1e-300 {
+                    b -= &bs * bs.transpose() / sbs;
+                    b += &r * r.transpose() / sr;
+                }
+            }
+            q = q_new;
+            g = g_new;
+            jac = jac_new;
+            let norm = g.norm();
+            if norm < best.0 || norm <= TOLERANCE {
+                best = (norm, q.clone());
             }
         }
         self.q = best.1;
@@ -459,5 +554,27 @@ mod tests {
             shape.cms[a].rotation.angle_to(&shape.cms[b].rotation)
         };
         assert!((angle("M11", "M13") - angle("M31", "M33")).abs() < 1e-6);
+    }
+
+    #[test]
+    fn analytic_jacobian_matches_finite_differences_on_a_closed_shape() {
+        let f = Formation::imc();
+        for name in ["fig9a", "table3"] {
+            let g = Gait::preset(name, &f).unwrap();
+            let mut solver = ShapeSolver::new(&f, &g);
+            let t = 0.3 * g.period();
+            solver.solve(t);
+            let q = solver.q.clone();
+            let jac = solver.jacobian(&solver.angles(t, &q, 1.0));
+            let h = 1e-6;
+            for c in 0..solver.unknowns() {
+                let (mut qp, mut qm) = (q.clone(), q.clone());
+                qp[c] += h;
+                qm[c] -= h;
+                let fd = (solver.residual(t, &qp, 1.0) - solver.residual(t, &qm, 1.0)) / (2.0 * h);
+                let err = (fd - jac.column(c)).norm();
+                assert!(err < 1e-8, "{name}, unknown {c}: {err}");
+            }
+        }
     }
 }

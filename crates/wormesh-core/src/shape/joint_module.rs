@@ -68,6 +68,40 @@ pub fn transforms(
     (c * first * second * ci, c * first * ci)
 }
 
+/// World axes and points of a JM's free hinges, in the order roll T_1, yaw k1, yaw k2,
+/// roll T_2: each `(u, p)` with u the direction in which a positive angle turns the far
+/// side (towards CM B) and p a point on the axis. `from` is CM A's pose.
+pub fn hinge_axes(
+    m: &Morphology,
+    direction: Direction,
+    q: &JmAngles,
+    from: &Isometry3<f64>,
+) -> [(Vector3<f64>, Vector3<f64>); 4] {
+    let x = Vector3::x_axis();
+    let y = Vector3::y_axis();
+    let z = Vector3::z_axis();
+    let tr =
+        |d: f64| Isometry3::from_parts(Translation3::new(d, 0.0, 0.0), UnitQuaternion::identity());
+    let rot = |axis, a: f64| {
+        Isometry3::from_parts(
+            Translation3::identity(),
+            UnitQuaternion::from_axis_angle(axis, a),
+        )
+    };
+    let c = Isometry3::from_parts(Translation3::identity(), local_frame(direction));
+    let f1 = from * c * tr(0.5 * m.cm_size);
+    let f2 = f1 * rot(&x, q.roll_1);
+    let f3 = f2 * rot(&z, -q.yaw_1) * rot(&y, -q.pitch_1) * tr(m.jm_length) * rot(&y, -q.pitch_2);
+    let f4 = f3 * rot(&z, -q.yaw_2);
+    let at = |f: &Isometry3<f64>, axis: Vector3<f64>| (f.rotation * axis, f.translation.vector);
+    [
+        at(&f1, Vector3::x()),
+        at(&f2, -Vector3::z()),
+        at(&f3, -Vector3::z()),
+        at(&f4, Vector3::x()),
+    ]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

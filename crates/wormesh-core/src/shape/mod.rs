@@ -14,4 +14,4 @@ mod closure;
 mod joint_module;
 
 pub use closure::{MeshShape, ShapeSolver};
-pub use joint_module::{local_frame, transforms, JmAngles};
+pub use joint_module::{hinge_axes, local_frame, transforms, JmAngles};
