@@ -7,6 +7,18 @@
 //!
 //! SI units inside (m, s, rad, kg); millimetres and degrees only in specs and reports.
 //! No physics engine and no file or terminal I/O: specs are parsed from text.
+//!
+//! ```
+//! use wormesh_core::kinematics::{predict, NoSlip};
+//! use wormesh_core::{Formation, Gait};
+//!
+//! let imc = Formation::imc();
+//! let table2 = Gait::preset("table2", &imc).unwrap();
+//! let p = predict(&imc, &table2, &NoSlip, 3.0, 10);
+//! // Table 2 (beta = pi) moves only across the chains (claim C2), towards x < 0.
+//! assert_eq!(p.twist.v_y, 0.0);
+//! assert!(p.twist.v_x < 0.0);
+//! ```
 #![warn(missing_docs)]
 
 pub mod angle;
