@@ -3,6 +3,7 @@
 mod commands;
 mod input;
 mod output;
+mod plot;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -26,6 +27,8 @@ enum Command {
     Presets,
     /// Solve the mesh shape (closed loops) of a gait over one cycle.
     Shape(commands::shape::Args),
+    /// Simulate a gait with ground contact (the shape-driven engine).
+    Simulate(commands::simulate::Args),
 }
 
 fn main() -> ExitCode {
@@ -35,6 +38,7 @@ fn main() -> ExitCode {
         Command::Gait(cmd) => commands::gait::run(&cmd),
         Command::Presets => commands::presets::run(),
         Command::Shape(args) => commands::shape::run(&args),
+        Command::Simulate(args) => commands::simulate::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

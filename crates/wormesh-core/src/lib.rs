@@ -21,6 +21,7 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod analysis;
 pub mod angle;
 pub mod error;
 pub mod formation;

@@ -4,3 +4,4 @@ pub mod gait;
 pub mod predict;
 pub mod presets;
 pub mod shape;
+pub mod simulate;

@@ -1,7 +1,7 @@
 //! `wormesh predict`: the kinematic prediction of a gait (Eqs. 2-9).
 
 use crate::input::GaitArgs;
-use crate::output::write_trajectory_csv;
+use crate::output::{mm, motion_json, write_trajectory_csv, Motion};
 use anyhow::{ensure, Result};
 use serde_json::json;
 use std::path::PathBuf;
@@ -66,11 +66,6 @@ pub fn run(args: &Args) -> Result<()> {
     Ok(())
 }
 
-/// Metres to millimetres (and -0 to 0, so that JSON shows 0).
-fn mm(v: f64) -> f64 {
-    v * 1e3 + 0.0
-}
-
 /// The JSON summary (keys shared with the engines' summaries).
 pub fn summary_json(
     formation: &Formation,
@@ -78,20 +73,17 @@ pub fn summary_json(
     p: &Prediction,
     csv: &std::path::Path,
 ) -> serde_json::Value {
-    let t = &p.twist;
-    json!({
-        "gait": gait.name,
-        "formation": formation.name,
-        "active": format!("{:?}", gait.active).to_lowercase(),
+    let motion = Motion {
+        v: [p.twist.v_x, p.twist.v_y],
+        omega: p.twist.omega,
+        heading_per_cycle: p.heading_per_cycle(),
+        turning_radius: p.turning_radius(),
+        cycles: p.cycles,
+        period: p.period,
+    };
+    let mut map = motion_json(formation, gait, &motion);
+    let extra = json!({
         "model": p.model,
-        "mechanism": gait.mechanism.name(),
-        "v_x_mm_s": mm(t.v_x),
-        "v_y_mm_s": mm(t.v_y),
-        "speed_mm_s": mm(t.v_x.hypot(t.v_y)),
-        "direction_deg": (t.v_y + 0.0).atan2(t.v_x + 0.0).to_degrees(),
-        "omega_deg_s": t.omega.to_degrees() + 0.0,
-        "heading_deg_per_cycle": p.heading_per_cycle().to_degrees() + 0.0,
-        "turning_radius_mm": p.turning_radius().map(mm),
         "icr_mm": p.icr().map(|c| [mm(c[0]), mm(c[1])]),
         "V_L_mm_s": mm(p.sides.v_l),
         "V_R_mm_s": mm(p.sides.v_r),
@@ -101,10 +93,12 @@ pub fn summary_json(
         "a_mm": mm(p.geometry.a),
         "b_mm": mm(p.geometry.b),
         "c_mm": mm(p.geometry.c),
-        "cycles": p.cycles,
-        "period_s": p.period,
         "trajectory_csv": csv.display().to_string(),
-    })
+    });
+    if let serde_json::Value::Object(e) = extra {
+        map.extend(e);
+    }
+    serde_json::Value::Object(map)
 }
 
 fn print_summary(formation: &Formation, gait: &Gait, p: &Prediction, csv: &std::path::Path) {

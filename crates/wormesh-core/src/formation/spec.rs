@@ -14,6 +14,8 @@ pub const DEFAULT_CM_SIZE_MM: f64 = 80.0;
 pub const DEFAULT_CM_MASS_KG: f64 = 0.45;
 /// Default JM length between the two CM faces, mm (assumption: 80 + 70 = 150 mm spacing).
 pub const DEFAULT_JM_LENGTH_MM: f64 = 70.0;
+/// Default JM height (its box below and above the link axis), mm (assumption).
+pub const DEFAULT_JM_HEIGHT_MM: f64 = 50.0;
 /// Default JM mass, kg (assumption).
 pub const DEFAULT_JM_MASS_KG: f64 = 0.20;
 /// Default pitch range of one universal joint, +/- degrees (assumption).
@@ -52,6 +54,8 @@ pub struct FormationSpec {
     pub cm_mass_kg: Option<f64>,
     /// JM length between the CM faces, mm.
     pub jm_length_mm: Option<f64>,
+    /// JM height (box around the link), mm.
+    pub jm_height_mm: Option<f64>,
     /// JM mass, kg.
     pub jm_mass_kg: Option<f64>,
     /// Pitch range of one universal joint, +/- degrees.
@@ -75,6 +79,8 @@ pub struct Morphology {
     pub cm_mass: f64,
     /// JM length between CM faces, m.
     pub jm_length: f64,
+    /// JM height (box around the link), m.
+    pub jm_height: f64,
     /// JM mass, kg.
     pub jm_mass: f64,
     /// Pitch range of one universal joint, +/- rad.
@@ -140,6 +146,14 @@ impl FormationSpec {
                 "jm_length_mm",
                 self.jm_length_mm,
                 DEFAULT_JM_LENGTH_MM,
+                1.0,
+                1000.0,
+                "mm",
+            )? / 1000.0,
+            jm_height: get(
+                "jm_height_mm",
+                self.jm_height_mm,
+                DEFAULT_JM_HEIGHT_MM,
                 1.0,
                 1000.0,
                 "mm",

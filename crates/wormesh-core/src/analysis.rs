@@ -1,0 +1,127 @@
+//! Analysis of trajectories, shared by every source of motion: mean body velocity in the
+//! gait frame, heading rate, turning radius, per-cycle displacement of each CM.
+
+use crate::trajectory::Trajectory;
+
+/// The motion of a trajectory over whole wave cycles, SI.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MotionSummary {
+    /// Mean v_x in the gait (local) frame, m/s.
+    pub v_x: f64,
+    /// Mean v_y in the gait (local) frame, m/s.
+    pub v_y: f64,
+    /// Mean heading rate, rad/s.
+    pub omega: f64,
+    /// Heading change per cycle, rad.
+    pub heading_per_cycle: f64,
+    /// Turning radius |v| / |omega|, m; None when the heading changes by less than 1e-9
+    /// rad a cycle.
+    pub turning_radius: Option<f64>,
+    /// Mean distance each body travels per cycle, m, in the trajectory's body order.
+    pub per_cycle_displacement: Vec<(String, f64)>,
+    /// First and last time of the analysed window, s.
+    pub window: (f64, f64),
+    /// Whole cycles analysed.
+    pub cycles: usize,
+}
+
+/// Linear interpolation of body `b`'s position at time `t` (clamped to the samples).
+pub fn position_at(tr: &Trajectory, b: usize, t: f64) -> [f64; 2] {
+    let k = tr.t.partition_point(|&s| s <= t).clamp(1, tr.len().max(2) - 1);
+    let (t0, t1) = (tr.t[k - 1], tr.t[k]);
+    let a = if t1 > t0 { ((t - t0) / (t1 - t0)).clamp(0.0, 1.0) } else { 0.0 };
+    let (p, q) = (tr.row(k - 1)[b], tr.row(k)[b]);
+    [p[0] + a * (q[0] - p[0]), p[1] + a * (q[1] - p[1])]
+}
+
+/// Summarises a trajectory whose first body is the centre of mass and whose headings are
+/// those of the gait frame, over the whole cycles after `skip_cycles` cycles.
+///
+/// Returns None when fewer than one whole cycle remains.
+pub fn summarize(tr: &Trajectory, period: f64, skip_cycles: usize) -> Option<MotionSummary> {
+    if tr.len() < 2 || period <= 0.0 {
+        return None;
+    }
+    let t_first = tr.t[0] + skip_cycles as f64 * period;
+    let t_last = *tr.t.last()?;
+    let cycles = ((t_last - t_first) / period + 1e-9).floor();
+    if cycles < 1.0 {
+        return None;
+    }
+    let cycles = cycles as usize;
+    let t_end = t_first + cycles as f64 * period;
+    // Mean local velocity: sum of displacements rotated into the local frame.
+    let (mut dx, mut dy) = (0.0, 0.0);
+    let mut heading_start = None;
+    let mut heading_end = 0.0;
+    for k in 1..tr.len() {
+        let (ta, tb) = (tr.t[k - 1], tr.t[k]);
+        if tb <= t_first + 1e-12 || ta >= t_end - 1e-12 {
+            continue;
+        }
+        let (a, b) = (tr.row(k - 1)[0], tr.row(k)[0]);
+        let h = 0.5 * (tr.heading[k - 1] + tr.heading[k]);
+        let (s, c) = h.sin_cos();
+        let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
+        dx += c * ex + s * ey;
+        dy += -s * ex + c * ey;
+        heading_start.get_or_insert(tr.heading[k - 1]);
+        heading_end = tr.heading[k];
+    }
+    let duration = t_end - t_first;
+    let turn = heading_end - heading_start.unwrap_or(heading_end);
+    let omega = turn / duration;
+    let (v_x, v_y) = (dx / duration, dy / duration);
+    let heading_per_cycle = omega * period;
+    let turning_radius = (heading_per_cycle.abs() >= 1e-9).then(|| v_x.hypot(v_y) / omega.abs());
+    let per_cycle_displacement = tr
+        .bodies
+        .iter()
+        .enumerate()
+        .map(|(b, name)| {
+            let mut sum = 0.0;
+            for k in 0..cycles {
+                let p = position_at(tr, b, t_first + k as f64 * period);
+                let q = position_at(tr, b, t_first + (k + 1) as f64 * period);
+                sum += (q[0] - p[0]).hypot(q[1] - p[1]);
+            }
+            (name.clone(), sum / cycles as f64)
+        })
+        .collect();
+    Some(MotionSummary {
+        v_x,
+        v_y,
+        omega,
+        heading_per_cycle,
+        turning_radius,
+        per_cycle_displacement,
+        window: (t_first, t_end),
+        cycles,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kinematics::{Pose2, Twist};
+
+    #[test]
+    fn summary_recovers_a_constant_twist() {
+        let twist = Twist { v_x: -0.003, v_y: 0.001, omega: 0.02 };
+        let start = Pose2 { x: 0.1, y: 0.2, theta: -0.5 };
+        let mut tr = Trajectory::new(vec!["COM".into(), "P".into()]);
+        for k in 0..=400 {
+            let t = k as f64 * 0.05;
+            let p = start.advanced(&twist, t);
+            tr.push(t, p.theta, &[p.transform([0.0, 0.0]), p.transform([0.15, 0.0])]);
+        }
+        let s = summarize(&tr, 4.0, 1).unwrap();
+        assert_eq!(s.cycles, 4);
+        assert!((s.omega - 0.02).abs() < 1e-12);
+        // Chords of an arc are slightly shorter than the arc; small at this sampling.
+        assert!((s.v_x - twist.v_x).abs() < 1e-6 && (s.v_y - twist.v_y).abs() < 1e-6);
+        let r = s.turning_radius.unwrap();
+        assert!((r - twist.v_x.hypot(twist.v_y) / 0.02).abs() / r < 1e-3);
+        assert!(summarize(&tr, 40.0, 0).is_none());
+    }
+}

@@ -1,0 +1,285 @@
+//! The shape-driven engine: the body's motion from its prescribed shape and the ground
+//! forces alone (docs/simulation.md). Two modes: quasi-static (force and moment balance at
+//! every step) and inertial (Newton-Euler of the composite body).
+
+mod inertial;
+mod quasi_static;
+
+use crate::body_model::{BodyModel, Frame};
+use crate::terrain::Terrain;
+use thiserror::Error;
+use wormesh_core::kinematics::Pose2;
+use wormesh_core::trajectory::Trajectory;
+use wormesh_core::{Formation, Gait};
+
+/// How the body's motion is found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Mode {
+    /// Force and moment balance at every step (slow, friction-dominated motion).
+    #[default]
+    QuasiStatic,
+    /// Newton-Euler of the composite body with its prescribed internal motion.
+    Inertial,
+}
+
+impl Mode {
+    /// `quasi-static` or `inertial`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::QuasiStatic => "quasi-static",
+            Self::Inertial => "inertial",
+        }
+    }
+}
+
+/// Settings of a run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimConfig {
+    /// Quasi-static or inertial.
+    pub mode: Mode,
+    /// Wave cycles to simulate.
+    pub cycles: f64,
+    /// Time step, s; None: period / 200 (quasi-static) or 0.5 ms (inertial).
+    pub dt: Option<f64>,
+    /// Shape instants per cycle for the body model.
+    pub shape_samples: usize,
+    /// Fourier harmonics of the body model.
+    pub harmonics: usize,
+    /// Smallest friction regularisation of the quasi-static solve, m/s.
+    pub eps_min: f64,
+}
+
+impl Default for SimConfig {
+    fn default() -> Self {
+        Self {
+            mode: Mode::QuasiStatic,
+            cycles: 5.0,
+            dt: None,
+            shape_samples: 64,
+            harmonics: 20,
+            eps_min: 1e-9,
+        }
+    }
+}
+
+/// A run that could not go on.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum SimError {
+    /// The simulation became unstable (non-finite or runaway state, no balance found).
+    #[error("the simulation became unstable at t = {t:.4} s: {reason}")]
+    Unstable {
+        /// Simulated time, s.
+        t: f64,
+        /// What went wrong.
+        reason: String,
+    },
+    /// A setting out of range.
+    #[error("`{field}` = {value} is out of range: allowed {allowed}")]
+    Config {
+        /// The setting.
+        field: String,
+        /// Its value.
+        value: String,
+        /// The allowed range.
+        allowed: String,
+    },
+}
+
+/// Statistics of the contacts over a run.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ContactStats {
+    /// Sum over steps of the load-weighted mean slip speed of the contacts, m/s * steps.
+    slip_sum: f64,
+    /// Sum over steps of the body speed, m/s * steps.
+    speed_sum: f64,
+    /// Smallest and largest normal force of a loaded contact point, N.
+    pub normal_range: (f64, f64),
+    /// Largest penetration, m.
+    pub max_depth: f64,
+    /// Fewest and most contact points carrying load at once.
+    pub contacts_range: (usize, usize),
+    /// Steps taken.
+    pub steps: usize,
+}
+
+impl ContactStats {
+    fn new() -> Self {
+        Self {
+            normal_range: (f64::INFINITY, 0.0),
+            contacts_range: (usize::MAX, 0),
+            ..Default::default()
+        }
+    }
+
+    fn record(&mut self, normals: &[f64], slips: &[f64], speed: f64, depth: f64) {
+        let total: f64 = normals.iter().sum();
+        if total > 0.0 {
+            let mean: f64 = normals.iter().zip(slips).map(|(n, s)| n * s).sum::<f64>() / total;
+            self.slip_sum += mean;
+        }
+        self.speed_sum += speed;
+        let loaded = normals.iter().filter(|n| **n > 0.0).count();
+        for &n in normals.iter().filter(|n| **n > 0.0) {
+            self.normal_range.0 = self.normal_range.0.min(n);
+            self.normal_range.1 = self.normal_range.1.max(n);
+        }
+        self.contacts_range.0 = self.contacts_range.0.min(loaded);
+        self.contacts_range.1 = self.contacts_range.1.max(loaded);
+        self.max_depth = self.max_depth.max(depth);
+        self.steps += 1;
+    }
+
+    /// Mean slip speed of the contacts (load-weighted) relative to the mean body speed.
+    pub fn slip_ratio(&self) -> f64 {
+        if self.speed_sum > 0.0 {
+            self.slip_sum / self.speed_sum
+        } else {
+            0.0
+        }
+    }
+}
+
+/// One engine's state advanced step by step.
+trait Engine {
+    /// Advances by `dt` from time `t`; returns the pose (ground) at t + dt.
+    fn step(&mut self, t: f64, dt: f64, stats: &mut ContactStats) -> Result<(), SimError>;
+    /// Planar pose (X, Y, heading of the body frame) and the body's full orientation.
+    fn pose(&self) -> (Pose2, nalgebra::Rotation3<f64>);
+    /// Sets up the state at t = 0.
+    fn start(&mut self) -> Result<(), SimError>;
+}
+
+/// A simulation run: drive it with [`Simulation::step`] until [`Simulation::done`].
+pub struct Simulation<'a> {
+    formation: &'a Formation,
+    gait: &'a Gait,
+    model: &'a BodyModel,
+    engine: Box<dyn Engine + 'a>,
+    /// Settings.
+    pub config: SimConfig,
+    dt: f64,
+    steps: usize,
+    step: usize,
+    frame: Frame,
+    /// Ground-frame trajectory of the centre of mass and every CM so far.
+    pub trajectory: Trajectory,
+    /// Contact statistics so far.
+    pub stats: ContactStats,
+}
+
+impl<'a> Simulation<'a> {
+    /// Sets up a run of `gait` on `formation` over `terrain` with body model `model`.
+    pub fn new(
+        formation: &'a Formation,
+        gait: &'a Gait,
+        terrain: &'a dyn Terrain,
+        model: &'a BodyModel,
+        config: SimConfig,
+    ) -> Result<Self, SimError> {
+        let period = gait.period();
+        if !(config.cycles.is_finite() && config.cycles > 0.0 && config.cycles <= 1e5) {
+            return Err(SimError::Config {
+                field: "cycles".into(),
+                value: config.cycles.to_string(),
+                allowed: "a number in (0, 1e5]".into(),
+            });
+        }
+        let default_dt = match config.mode {
+            Mode::QuasiStatic => period / 200.0,
+            Mode::Inertial => 5e-4,
+        };
+        let dt = config.dt.unwrap_or(default_dt);
+        if !(dt.is_finite() && dt > 0.0 && dt <= period / 8.0) {
+            return Err(SimError::Config {
+                field: "dt".into(),
+                value: format!("{dt} s"),
+                allowed: format!("a time step in (0, {:.4}] s (an eighth of the period)", period / 8.0),
+            });
+        }
+        // Whole steps per cycle keep samples on cycle boundaries.
+        let per_cycle = (period / dt).round().max(8.0);
+        let dt = period / per_cycle;
+        let steps = (config.cycles * per_cycle).round() as usize;
+        let mut engine: Box<dyn Engine> = match config.mode {
+            Mode::QuasiStatic => Box::new(quasi_static::QuasiStatic::new(model, terrain, config.eps_min)),
+            Mode::Inertial => Box::new(inertial::Inertial::new(model, terrain)),
+        };
+        engine.start()?;
+        let mut bodies = vec!["COM".to_string()];
+        bodies.extend(formation.cells().iter().map(|c| c.name()));
+        let mut sim = Self {
+            formation,
+            gait,
+            model,
+            engine,
+            config,
+            dt,
+            steps,
+            step: 0,
+            frame: Frame::default(),
+            trajectory: Trajectory::new(bodies),
+            stats: ContactStats::new(),
+        };
+        sim.record(0.0);
+        Ok(sim)
+    }
+
+    fn record(&mut self, t: f64) {
+        self.model.eval_cms(t, &mut self.frame);
+        let (pose, rot) = self.engine.pose();
+        let mut points = vec![[pose.x, pose.y]];
+        for c in &self.frame.cms {
+            let o = rot * c;
+            points.push([pose.x + o.x, pose.y + o.y]);
+        }
+        let heading = pose.theta + self.gait.active.gait_angle();
+        self.trajectory.push(t, heading, &points);
+    }
+
+    /// The time step, s (a whole fraction of the period).
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    /// Steps of the whole run.
+    pub fn total_steps(&self) -> usize {
+        self.steps
+    }
+
+    /// Steps taken.
+    pub fn steps_done(&self) -> usize {
+        self.step
+    }
+
+    /// Whether the run is complete.
+    pub fn done(&self) -> bool {
+        self.step >= self.steps
+    }
+
+    /// Simulated time, s.
+    pub fn time(&self) -> f64 {
+        self.step as f64 * self.dt
+    }
+
+    /// The formation simulated.
+    pub fn formation(&self) -> &Formation {
+        self.formation
+    }
+
+    /// Advances one step and records the trajectory sample.
+    pub fn step(&mut self) -> Result<(), SimError> {
+        let t = self.time();
+        self.engine.step(t, self.dt, &mut self.stats)?;
+        self.step += 1;
+        let t_new = self.time();
+        self.record(t_new);
+        let last = self.trajectory.row(self.trajectory.len() - 1);
+        if !last.iter().all(|p| p[0].is_finite() && p[1].is_finite()) {
+            return Err(SimError::Unstable {
+                t: t_new,
+                reason: "non-finite position".into(),
+            });
+        }
+        Ok(())
+    }
+}
