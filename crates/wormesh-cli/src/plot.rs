@@ -11,7 +11,11 @@ static FONT: Once = Once::new();
 fn register_font() {
     FONT.call_once(|| {
         // The font is valid TTF data shipped by the dejavu crate.
-        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular());
+        let _ = plotters::style::register_font(
+            "sans-serif",
+            FontStyle::Normal,
+            dejavu::sans::regular(),
+        );
     });
 }
 
@@ -30,7 +34,10 @@ pub fn paths_png(path: &Path, title: &str, tr: &Trajectory, bodies: &[&str]) -> 
     register_font();
     let paths: Vec<(&str, Vec<(f64, f64)>)> = bodies
         .iter()
-        .filter_map(|b| tr.path(b).map(|p| (*b, p.iter().map(|q| (q[0] * 1e3, q[1] * 1e3)).collect())))
+        .filter_map(|b| {
+            tr.path(b)
+                .map(|p| (*b, p.iter().map(|q| (q[0] * 1e3, q[1] * 1e3)).collect()))
+        })
         .collect();
     let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
     for (_, p) in &paths {
@@ -54,7 +61,10 @@ pub fn paths_png(path: &Path, title: &str, tr: &Trajectory, bodies: &[&str]) -> 
         .margin(20)
         .x_label_area_size(50)
         .y_label_area_size(70)
-        .build_cartesian_2d(cx - span / 2.0..cx + span / 2.0, cy - span / 2.0..cy + span / 2.0)
+        .build_cartesian_2d(
+            cx - span / 2.0..cx + span / 2.0,
+            cy - span / 2.0..cy + span / 2.0,
+        )
         .map_err(|e| anyhow!("plot: {e}"))?;
     chart
         .configure_mesh()
@@ -69,7 +79,9 @@ pub fn paths_png(path: &Path, title: &str, tr: &Trajectory, bodies: &[&str]) -> 
             .draw_series(LineSeries::new(p.iter().copied(), colour.stroke_width(2)))
             .map_err(|e| anyhow!("plot: {e}"))?
             .label(*name)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(3)));
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(3))
+            });
         if let Some(&start) = p.first() {
             chart
                 .draw_series(std::iter::once(Circle::new(start, 4, colour.filled())))
@@ -83,6 +95,7 @@ pub fn paths_png(path: &Path, title: &str, tr: &Trajectory, bodies: &[&str]) -> 
         .label_font(("sans-serif", 16))
         .draw()
         .map_err(|e| anyhow!("plot: {e}"))?;
-    root.present().map_err(|e| anyhow!("plot {}: {e}", path.display()))?;
+    root.present()
+        .map_err(|e| anyhow!("plot {}: {e}", path.display()))?;
     Ok(())
 }

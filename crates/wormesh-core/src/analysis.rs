@@ -27,9 +27,15 @@ pub struct MotionSummary {
 
 /// Linear interpolation of body `b`'s position at time `t` (clamped to the samples).
 pub fn position_at(tr: &Trajectory, b: usize, t: f64) -> [f64; 2] {
-    let k = tr.t.partition_point(|&s| s <= t).clamp(1, tr.len().max(2) - 1);
+    let k =
+        tr.t.partition_point(|&s| s <= t)
+            .clamp(1, tr.len().max(2) - 1);
     let (t0, t1) = (tr.t[k - 1], tr.t[k]);
-    let a = if t1 > t0 { ((t - t0) / (t1 - t0)).clamp(0.0, 1.0) } else { 0.0 };
+    let a = if t1 > t0 {
+        ((t - t0) / (t1 - t0)).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     let (p, q) = (tr.row(k - 1)[b], tr.row(k)[b]);
     [p[0] + a * (q[0] - p[0]), p[1] + a * (q[1] - p[1])]
 }
@@ -107,13 +113,25 @@ mod tests {
 
     #[test]
     fn summary_recovers_a_constant_twist() {
-        let twist = Twist { v_x: -0.003, v_y: 0.001, omega: 0.02 };
-        let start = Pose2 { x: 0.1, y: 0.2, theta: -0.5 };
+        let twist = Twist {
+            v_x: -0.003,
+            v_y: 0.001,
+            omega: 0.02,
+        };
+        let start = Pose2 {
+            x: 0.1,
+            y: 0.2,
+            theta: -0.5,
+        };
         let mut tr = Trajectory::new(vec!["COM".into(), "P".into()]);
         for k in 0..=400 {
             let t = k as f64 * 0.05;
             let p = start.advanced(&twist, t);
-            tr.push(t, p.theta, &[p.transform([0.0, 0.0]), p.transform([0.15, 0.0])]);
+            tr.push(
+                t,
+                p.theta,
+                &[p.transform([0.0, 0.0]), p.transform([0.15, 0.0])],
+            );
         }
         let s = summarize(&tr, 4.0, 1).unwrap();
         assert_eq!(s.cycles, 4);

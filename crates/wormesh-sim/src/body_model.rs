@@ -130,11 +130,15 @@ impl BodyModel {
             }
             // Composite inertia about the centre of mass (the origin).
             let mut inertia = Matrix3::zeros();
-            let jm_box = |l: f64, a: f64, b: f64| Matrix3::from_diagonal(&Vector3::new(a * a + b * b, l * l + b * b, l * l + a * a)) * (m.jm_mass / 12.0);
+            let jm_box = |l: f64, a: f64, b: f64| {
+                Matrix3::from_diagonal(&Vector3::new(a * a + b * b, l * l + b * b, l * l + a * a))
+                    * (m.jm_mass / 12.0)
+            };
             for pose in &s.cms {
                 let r = pose.translation.vector;
                 let rot = pose.rotation.to_rotation_matrix();
-                inertia += rot * cm_inertia * rot.transpose() + (Matrix3::identity() * r.norm_squared() - r * r.transpose()) * m.cm_mass;
+                inertia += rot * cm_inertia * rot.transpose()
+                    + (Matrix3::identity() * r.norm_squared() - r * r.transpose()) * m.cm_mass;
             }
             for (j, pose) in s.jms.iter().enumerate() {
                 let r = pose.translation.vector;
@@ -146,15 +150,30 @@ impl BodyModel {
                     }
                 };
                 let rot = pose.rotation.to_rotation_matrix();
-                inertia += rot * local * rot.transpose() + (Matrix3::identity() * r.norm_squared() - r * r.transpose()) * m.jm_mass;
+                inertia += rot * local * rot.transpose()
+                    + (Matrix3::identity() * r.norm_squared() - r * r.transpose()) * m.jm_mass;
             }
-            column.extend([inertia[(0, 0)], inertia[(1, 1)], inertia[(2, 2)], inertia[(0, 1)], inertia[(0, 2)], inertia[(1, 2)]]);
+            column.extend([
+                inertia[(0, 0)],
+                inertia[(1, 1)],
+                inertia[(2, 2)],
+                inertia[(0, 1)],
+                inertia[(0, 2)],
+                inertia[(1, 2)],
+            ]);
             // Internal angular momentum: point masses by central differences over the
             // periodic samples, rotation of each module by the relative rotation rate.
-            let (prev, next) = (&shapes[(k + samples - 1) % samples], &shapes[(k + 1) % samples]);
+            let (prev, next) = (
+                &shapes[(k + samples - 1) % samples],
+                &shapes[(k + 1) % samples],
+            );
             let dt2 = 2.0 * period / samples as f64;
             let mut hint = Vector3::zeros();
-            let mut add = |mass: f64, local: Matrix3<f64>, a: &nalgebra::Isometry3<f64>, b: &nalgebra::Isometry3<f64>, c: &nalgebra::Isometry3<f64>| {
+            let mut add = |mass: f64,
+                           local: Matrix3<f64>,
+                           a: &nalgebra::Isometry3<f64>,
+                           b: &nalgebra::Isometry3<f64>,
+                           c: &nalgebra::Isometry3<f64>| {
                 let r = b.translation.vector;
                 let v = (c.translation.vector - a.translation.vector) / dt2;
                 let omega = (c.rotation * a.rotation.inverse()).scaled_axis() / dt2;
@@ -165,7 +184,13 @@ impl BodyModel {
                 add(m.cm_mass, cm_inertia, &prev.cms[c], &s.cms[c], &next.cms[c]);
             }
             for j in 0..formation.jms().len() {
-                add(m.jm_mass, jm_box(jl, jh, jh), &prev.jms[j], &s.jms[j], &next.jms[j]);
+                add(
+                    m.jm_mass,
+                    jm_box(jl, jh, jh),
+                    &prev.jms[j],
+                    &s.jms[j],
+                    &next.jms[j],
+                );
             }
             column.extend([hint.x, hint.y, hint.z]);
             data.set_column(k, &DVector::from_vec(column));
@@ -176,11 +201,17 @@ impl BodyModel {
         let n = samples as f64;
         for k in 0..samples {
             let phase = TAU * k as f64 / n;
-            coefficients.column_mut(0).axpy(1.0 / n, &data.column(k), 1.0);
+            coefficients
+                .column_mut(0)
+                .axpy(1.0 / n, &data.column(k), 1.0);
             for hmc in 1..=harmonics {
                 let (s, c) = (phase * hmc as f64).sin_cos();
-                coefficients.column_mut(2 * hmc - 1).axpy(2.0 * c / n, &data.column(k), 1.0);
-                coefficients.column_mut(2 * hmc).axpy(2.0 * s / n, &data.column(k), 1.0);
+                coefficients
+                    .column_mut(2 * hmc - 1)
+                    .axpy(2.0 * c / n, &data.column(k), 1.0);
+                coefficients
+                    .column_mut(2 * hmc)
+                    .axpy(2.0 * s / n, &data.column(k), 1.0);
             }
         }
         let mut model = Self {
@@ -247,8 +278,13 @@ impl BodyModel {
         out.points.clear();
         out.point_rates.clear();
         for i in 0..n {
-            out.points.push(Vector3::new(value[3 * i], value[3 * i + 1], value[3 * i + 2]));
-            out.point_rates.push(Vector3::new(rate[3 * i], rate[3 * i + 1], rate[3 * i + 2]));
+            out.points.push(Vector3::new(
+                value[3 * i],
+                value[3 * i + 1],
+                value[3 * i + 2],
+            ));
+            out.point_rates
+                .push(Vector3::new(rate[3 * i], rate[3 * i + 1], rate[3 * i + 2]));
         }
     }
 
@@ -258,7 +294,11 @@ impl BodyModel {
         let value = self.coefficients.rows(3 * self.points(), 3 * self.n_cms) * &basis;
         out.cms.clear();
         for c in 0..self.n_cms {
-            out.cms.push(Vector3::new(value[3 * c], value[3 * c + 1], value[3 * c + 2]));
+            out.cms.push(Vector3::new(
+                value[3 * c],
+                value[3 * c + 1],
+                value[3 * c + 2],
+            ));
         }
     }
 
@@ -269,7 +309,8 @@ impl BodyModel {
         let block = self.coefficients.rows(o, 9);
         let value = block * &basis;
         let rate = block * &dbasis;
-        let sym = |v: &DVector<f64>| Matrix3::new(v[0], v[3], v[4], v[3], v[1], v[5], v[4], v[5], v[2]);
+        let sym =
+            |v: &DVector<f64>| Matrix3::new(v[0], v[3], v[4], v[3], v[1], v[5], v[4], v[5], v[2]);
         out.inertia = sym(&value);
         out.inertia_rate = sym(&rate);
         out.internal_momentum = Vector3::new(value[6], value[7], value[8]);

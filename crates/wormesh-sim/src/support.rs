@@ -84,7 +84,11 @@ impl Potential<'_> {
     }
 
     /// The gradient, and with `rates` also its partial derivative in time.
-    fn gradient(&self, u: &Vector3<f64>, rates: Option<&[Vector3<f64>]>) -> (Vector3<f64>, Vector3<f64>) {
+    fn gradient(
+        &self,
+        u: &Vector3<f64>,
+        rates: Option<&[Vector3<f64>]>,
+    ) -> (Vector3<f64>, Vector3<f64>) {
         let k = self.terrain.contact().stiffness;
         let r = orientation(self.theta, u[1], u[2]).into_inner();
         let (dr_roll, dr_pitch) = orientation_derivatives(self.theta, u[1], u[2]);
@@ -161,12 +165,22 @@ pub fn stand_with_rates(
 ) -> Option<(Stance, Vector3<f64>)> {
     let law = terrain.contact();
     let weight = mass * 9.81;
-    let pot = Potential { terrain, weight, points, x, y, theta };
+    let pot = Potential {
+        terrain,
+        weight,
+        points,
+        x,
+        y,
+        theta,
+    };
     let mut u = match guess {
         Some((z, roll, pitch)) => Vector3::new(z, roll, pitch),
         None => {
             let r = orientation(theta, 0.0, 0.0);
-            let lowest = points.iter().map(|p| (r * p).z).fold(f64::INFINITY, f64::min);
+            let lowest = points
+                .iter()
+                .map(|p| (r * p).z)
+                .fold(f64::INFINITY, f64::min);
             Vector3::new(-lowest, 0.0, 0.0)
         }
     };
@@ -187,7 +201,9 @@ pub fn stand_with_rates(
             Some(c) => c.solve(&(-g)),
             None => {
                 let shift = hess.symmetric_eigenvalues().min().abs() * 1.1 + 1e-9 * hess.norm();
-                (hess + Matrix3::identity() * shift).cholesky()?.solve(&(-g))
+                (hess + Matrix3::identity() * shift)
+                    .cholesky()?
+                    .solve(&(-g))
             }
         };
         let v0 = pot.value(&u);
@@ -209,7 +225,8 @@ pub fn stand_with_rates(
             break;
         }
     }
-    if !(g.norm() <= 1e-9 * weight) || !u.iter().all(|v| v.is_finite()) {
+    let balanced = g.norm() <= 1e-9 * weight;
+    if !balanced || !u.iter().all(|v| v.is_finite()) {
         return None;
     }
     let u_dot = match rates {
@@ -251,7 +268,9 @@ pub fn drift_velocities(
     points
         .iter()
         .zip(rates)
-        .map(|(p, v)| r * v + (dr_roll * p) * u_dot[1] + (dr_pitch * p) * u_dot[2] + Vector3::z() * u_dot[0])
+        .map(|(p, v)| {
+            r * v + (dr_roll * p) * u_dot[1] + (dr_pitch * p) * u_dot[2] + Vector3::z() * u_dot[0]
+        })
         .collect()
 }
 
@@ -279,46 +298,52 @@ pub fn min_dissipation(
         Vector2::new(nu[0] - nu[2] * c.1.y, nu[1] + nu[2] * c.1.x) + c.2
     };
     let cost = |nu: &Vector3<f64>, eps: f64| -> f64 {
-        loaded.iter().map(|c| c.0 * (slip(nu, c).norm_squared() + eps * eps).sqrt()).sum()
+        loaded
+            .iter()
+            .map(|c| c.0 * (slip(nu, c).norm_squared() + eps * eps).sqrt())
+            .sum()
     };
-    let newton = |mut nu: Vector3<f64>, eps: f64, max_iter: usize| -> Option<(Vector3<f64>, bool)> {
-        for _ in 0..max_iter {
-            let mut grad = Vector3::zeros();
-            let mut hess = Matrix3::zeros();
-            for c in &loaded {
-                let u = slip(&nu, c);
-                let rho = (u.norm_squared() + eps * eps).sqrt();
-                let r = c.1;
-                // d u / d nu = [[1, 0, -r_y], [0, 1, r_x]].
-                let g2 = u * (c.0 / rho);
-                let h2 = (Matrix2::identity() - u * u.transpose() / (rho * rho)) * (c.0 / rho);
-                let b = nalgebra::Matrix2x3::new(1.0, 0.0, -r.y, 0.0, 1.0, r.x);
-                grad += b.transpose() * g2;
-                hess += b.transpose() * h2 * b;
-            }
-            if grad.norm() < 1e-12 * total {
-                return Some((nu, true));
-            }
-            let trace = hess.trace().max(1e-300);
-            let step = (hess + Matrix3::identity() * (1e-14 * trace)).lu().solve(&(-grad))?;
-            let c0 = cost(&nu, eps);
-            let mut alpha = 1.0;
-            let mut moved = false;
-            for _ in 0..50 {
-                let trial = nu + step * alpha;
-                if cost(&trial, eps) <= c0 + 1e-4 * alpha * grad.dot(&step) {
-                    nu = trial;
-                    moved = true;
-                    break;
+    let newton =
+        |mut nu: Vector3<f64>, eps: f64, max_iter: usize| -> Option<(Vector3<f64>, bool)> {
+            for _ in 0..max_iter {
+                let mut grad = Vector3::zeros();
+                let mut hess = Matrix3::zeros();
+                for c in &loaded {
+                    let u = slip(&nu, c);
+                    let rho = (u.norm_squared() + eps * eps).sqrt();
+                    let r = c.1;
+                    // d u / d nu = [[1, 0, -r_y], [0, 1, r_x]].
+                    let g2 = u * (c.0 / rho);
+                    let h2 = (Matrix2::identity() - u * u.transpose() / (rho * rho)) * (c.0 / rho);
+                    let b = nalgebra::Matrix2x3::new(1.0, 0.0, -r.y, 0.0, 1.0, r.x);
+                    grad += b.transpose() * g2;
+                    hess += b.transpose() * h2 * b;
                 }
-                alpha *= 0.5;
+                if grad.norm() < 1e-12 * total {
+                    return Some((nu, true));
+                }
+                let trace = hess.trace().max(1e-300);
+                let step = (hess + Matrix3::identity() * (1e-14 * trace))
+                    .lu()
+                    .solve(&(-grad))?;
+                let c0 = cost(&nu, eps);
+                let mut alpha = 1.0;
+                let mut moved = false;
+                for _ in 0..50 {
+                    let trial = nu + step * alpha;
+                    if cost(&trial, eps) <= c0 + 1e-4 * alpha * grad.dot(&step) {
+                        nu = trial;
+                        moved = true;
+                        break;
+                    }
+                    alpha *= 0.5;
+                }
+                if !moved || (step * alpha).norm() < 1e-16 {
+                    return Some((nu, moved));
+                }
             }
-            if !moved || (step * alpha).norm() < 1e-16 {
-                return Some((nu, moved));
-            }
-        }
-        Some((nu, false))
-    };
+            Some((nu, false))
+        };
     // Straight at the smallest regularisation from the warm start; if Newton does not
     // settle there, continuation from a smooth problem down to it.
     let (mut nu, settled) = newton(guess, eps_min, 30)?;
@@ -333,7 +358,9 @@ pub fn min_dissipation(
             eps = (eps * 0.01).max(eps_min);
         }
     }
-    nu.iter().all(|v| v.is_finite()).then(|| (nu, cost(&nu, 0.0)))
+    nu.iter()
+        .all(|v| v.is_finite())
+        .then(|| (nu, cost(&nu, 0.0)))
 }
 
 #[cfg(test)]
@@ -347,10 +374,21 @@ mod tests {
         let pts: Vec<Vector3<f64>> = (0..12)
             .map(|i| {
                 let a = i as f64;
-                Vector3::new(0.1 * (a * 1.3).sin(), 0.12 * (a * 0.7).cos(), -0.04 - 0.003 * (a * 2.1).sin())
+                Vector3::new(
+                    0.1 * (a * 1.3).sin(),
+                    0.12 * (a * 0.7).cos(),
+                    -0.04 - 0.003 * (a * 2.1).sin(),
+                )
             })
             .collect();
-        let pot = Potential { terrain: t.as_ref(), weight: 20.0, points: &pts, x: 0.0, y: 0.0, theta: 0.4 };
+        let pot = Potential {
+            terrain: t.as_ref(),
+            weight: 20.0,
+            points: &pts,
+            x: 0.0,
+            y: 0.0,
+            theta: 0.4,
+        };
         let u = Vector3::new(0.0405, 0.01, -0.02);
         let h = 1e-7;
         let an = pot.hessian(&u);
@@ -360,7 +398,11 @@ mod tests {
             let mut um = u;
             um[c] -= h;
             let fd = (pot.gradient(&up, None).0 - pot.gradient(&um, None).0) / (2.0 * h);
-            assert!((fd - an.column(c)).norm() < 1e-4 * an.norm(), "{fd} vs {}", an.column(c));
+            assert!(
+                (fd - an.column(c)).norm() < 1e-4 * an.norm(),
+                "{fd} vs {}",
+                an.column(c)
+            );
         }
     }
 
@@ -387,11 +429,22 @@ mod tests {
         let d = [Vector2::new(0.01, 0.0), Vector2::new(-0.01, 0.0)];
         let (nu, _) = min_dissipation(&w, &r, &d, Vector3::zeros(), 1e-12).unwrap();
         // Opposite drifts at +-y: a pure rotation cancels both exactly (omega = 0.1).
-        assert!(nu[0].abs() < 1e-9 && nu[1].abs() < 1e-9 && (nu[2] - 0.1).abs() < 1e-6, "{nu}");
+        assert!(
+            nu[0].abs() < 1e-9 && nu[1].abs() < 1e-9 && (nu[2] - 0.1).abs() < 1e-6,
+            "{nu}"
+        );
         // A heavily loaded contact sticks: the body moves so that it does not slip.
         let w = [10.0, 1.0, 1.0];
-        let r = [Vector2::new(0.0, 0.0), Vector2::new(0.1, 0.0), Vector2::new(-0.1, 0.0)];
-        let d = [Vector2::new(0.002, 0.0), Vector2::new(0.0, 0.0), Vector2::new(0.0, 0.0)];
+        let r = [
+            Vector2::new(0.0, 0.0),
+            Vector2::new(0.1, 0.0),
+            Vector2::new(-0.1, 0.0),
+        ];
+        let d = [
+            Vector2::new(0.002, 0.0),
+            Vector2::new(0.0, 0.0),
+            Vector2::new(0.0, 0.0),
+        ];
         let (nu, _) = min_dissipation(&w, &r, &d, Vector3::zeros(), 1e-12).unwrap();
         assert!((nu[0] + 0.002).abs() < 1e-9 && nu[1].abs() < 1e-9, "{nu}");
     }

@@ -4,7 +4,7 @@
 use wormesh_core::analysis::{summarize, MotionSummary};
 use wormesh_core::trajectory::Trajectory;
 use wormesh_core::{Formation, Gait, GaitSpec};
-use wormesh_sim::{BodyModel, SimConfig, Simulation, TerrainSpec};
+use wormesh_sim::{BodyModel, Mode, SimConfig, Simulation, TerrainSpec};
 
 fn spec(preset: &str, sets: &[&str]) -> GaitSpec {
     let mut s = wormesh_core::gait::presets::spec("gait", preset).unwrap();
@@ -15,20 +15,32 @@ fn spec(preset: &str, sets: &[&str]) -> GaitSpec {
 }
 
 fn run_with(spec: &GaitSpec, cycles: f64, dt_scale: f64) -> (MotionSummary, Trajectory) {
-    let f = Formation::imc();
-    let g = Gait::resolve(spec, &f).unwrap();
-    let terrain = TerrainSpec::default().build().unwrap();
-    let model = BodyModel::build(&f, &g, 64, 20);
+    let g = Gait::resolve(spec, &Formation::imc()).unwrap();
     let config = SimConfig {
         cycles,
         dt: Some(g.period() / 200.0 * dt_scale),
         ..SimConfig::default()
     };
+    run_config(spec, config, TerrainSpec::default())
+}
+
+fn run_config(
+    spec: &GaitSpec,
+    config: SimConfig,
+    terrain: TerrainSpec,
+) -> (MotionSummary, Trajectory) {
+    let f = Formation::imc();
+    let g = Gait::resolve(spec, &f).unwrap();
+    let terrain = terrain.build().unwrap();
+    let model = BodyModel::build(&f, &g, 64, 20);
     let mut sim = Simulation::new(&f, &g, terrain.as_ref(), &model, config).unwrap();
     while !sim.done() {
         sim.step().unwrap();
     }
-    (summarize(&sim.trajectory, g.period(), 1).unwrap(), sim.trajectory)
+    (
+        summarize(&sim.trajectory, g.period(), 1).unwrap(),
+        sim.trajectory,
+    )
 }
 
 fn run(preset: &str, sets: &[&str]) -> MotionSummary {
@@ -36,7 +48,11 @@ fn run(preset: &str, sets: &[&str]) -> MotionSummary {
 }
 
 fn displacement(s: &MotionSummary, body: &str) -> f64 {
-    s.per_cycle_displacement.iter().find(|(n, _)| n == body).unwrap().1
+    s.per_cycle_displacement
+        .iter()
+        .find(|(n, _)| n == body)
+        .unwrap()
+        .1
 }
 
 #[test]
@@ -72,7 +88,12 @@ fn c4_omnidirectional_and_more_a_h_turns_transverse() {
     assert!(a.v_x.abs() > 1e-4 && a.v_y.abs() > 1e-4, "{a:?}");
     let b = run("table3", &["Delta=0.4pi"]);
     let from_chains = |s: &MotionSummary| s.v_x.abs().atan2(s.v_y.abs());
-    assert!(from_chains(&b) > from_chains(&a), "{} vs {}", from_chains(&b), from_chains(&a));
+    assert!(
+        from_chains(&b) > from_chains(&a),
+        "{} vs {}",
+        from_chains(&b),
+        from_chains(&a)
+    );
 }
 
 #[test]
@@ -82,7 +103,10 @@ fn c5_unequal_a_h_turns_and_the_larger_side_travels_further() {
     assert!(s.turning_radius.is_some());
     // Y-chains: first JMs (A_h 0.192 pi) at the M1j ends, second (0.048 pi) at the M3j ends.
     for j in 1..=3 {
-        let (first, last) = (displacement(&s, &format!("M1{j}")), displacement(&s, &format!("M3{j}")));
+        let (first, last) = (
+            displacement(&s, &format!("M1{j}")),
+            displacement(&s, &format!("M3{j}")),
+        );
         assert!(first > last, "column {j}: {first} vs {last}");
     }
     // The turning rate grows with the difference.
@@ -97,7 +121,10 @@ fn pitch_only_beta_pi_does_not_drift() {
     let s = run("pedal", &["beta=pi"]);
     let period = Gait::preset("pedal", &Formation::imc()).unwrap().period();
     for v in [s.v_x, s.v_y] {
-        assert!((v * period).abs() < 1e-3 * reference, "{v} m/s vs {reference} m per cycle");
+        assert!(
+            (v * period).abs() < 1e-3 * reference,
+            "{v} m/s vs {reference} m per cycle"
+        );
     }
 }
 
@@ -106,7 +133,10 @@ fn sigma_flipped_gaits_give_mirrored_trajectories() {
     let (_, a) = run_with(&spec("fig9a", &[]), 2.0, 1.0);
     let (_, b) = run_with(&spec("fig9a", &["sigma=1.5pi"]), 2.0, 1.0);
     // Y-chains: the mirror is X_g -> -X_g, and the CM M_ij maps to M_i(4-j).
-    let scale = a.xy.iter().map(|p| p[0].abs().max(p[1].abs())).fold(0.0, f64::max);
+    let scale =
+        a.xy.iter()
+            .map(|p| p[0].abs().max(p[1].abs()))
+            .fold(0.0, f64::max);
     for k in 0..a.len() {
         for (n, name) in a.bodies.iter().enumerate() {
             let mirror = if name == "COM" {
@@ -117,7 +147,10 @@ fn sigma_flipped_gaits_give_mirrored_trajectories() {
             };
             let m = b.bodies.iter().position(|x| *x == mirror).unwrap();
             let (p, q) = (a.row(k)[n], b.row(k)[m]);
-            assert!((p[0] + q[0]).abs() < 1e-9 * scale && (p[1] - q[1]).abs() < 1e-9 * scale, "{name} at {k}: {p:?} vs {q:?}");
+            assert!(
+                (p[0] + q[0]).abs() < 1e-9 * scale && (p[1] - q[1]).abs() < 1e-9 * scale,
+                "{name} at {k}: {p:?} vs {q:?}"
+            );
         }
         assert!((a.heading[k] + b.heading[k]).abs() < 1e-9, "heading at {k}");
     }
@@ -125,7 +158,9 @@ fn sigma_flipped_gaits_give_mirrored_trajectories() {
 
 #[test]
 fn halving_dt_changes_per_cycle_travel_by_under_2_percent() {
-    for name in ["fig9a", "fig9e", "pedal", "table2", "table3", "table4"] {
+    for name in [
+        "fig9a", "fig9d", "fig9e", "pedal", "table2", "table3", "table4",
+    ] {
         let (a, _) = run_with(&spec(name, &[]), 3.0, 1.0);
         let (b, _) = run_with(&spec(name, &[]), 3.0, 0.5);
         let (da, db) = (displacement(&a, "COM"), displacement(&b, "COM"));
@@ -138,4 +173,56 @@ fn two_runs_are_bit_identical() {
     let (_, a) = run_with(&spec("table4", &[]), 2.0, 1.0);
     let (_, b) = run_with(&spec("table4", &[]), 2.0, 1.0);
     assert_eq!(a, b);
+}
+
+#[test]
+fn exact_coulomb_settles_the_pedal_gait() {
+    // Quasi-static: the friction regularisation taken to 1e-9 m/s is exact; halving it
+    // (and going far coarser) leaves the pedal speed unchanged.
+    let pedal = spec("pedal", &[]);
+    let at = |eps: f64| {
+        let config = SimConfig {
+            cycles: 3.0,
+            eps_min: eps,
+            ..SimConfig::default()
+        };
+        run_config(&pedal, config, TerrainSpec::default()).0.v_y
+    };
+    let (a, b, c) = (at(1e-9), at(5e-10), at(1e-7));
+    assert!((a - b).abs() < 1e-4 * a.abs(), "{a} vs {b}");
+    assert!((a - c).abs() < 2e-3 * a.abs(), "{a} vs {c}");
+}
+
+#[test]
+fn inertial_mode_converges_in_the_slip_scale_and_agrees_with_quasi_static() {
+    let inertial = |name: &str, slip: f64| {
+        let config = SimConfig {
+            mode: Mode::Inertial,
+            cycles: 3.0,
+            ..SimConfig::default()
+        };
+        let terrain = TerrainSpec {
+            slip_scale_mm_s: Some(slip),
+            ..TerrainSpec::default()
+        };
+        run_config(&spec(name, &[]), config, terrain).0
+    };
+    // Halving the default slip scale (0.01 mm/s) changes the pedal speed by under 2 %.
+    let (a, b) = (inertial("pedal", 0.01), inertial("pedal", 0.005));
+    assert!(
+        (a.v_y - b.v_y).abs() < 0.02 * b.v_y.abs(),
+        "{} vs {}",
+        a.v_y,
+        b.v_y
+    );
+    // Sidewinding gaits: the two modes agree within 2 % of the speed.
+    for name in ["fig9a", "table2"] {
+        let i = inertial(name, 0.01);
+        let q = run(name, &[]);
+        let speed = q.v_x.hypot(q.v_y);
+        assert!(
+            (i.v_x - q.v_x).hypot(i.v_y - q.v_y) < 0.02 * speed,
+            "{name}: {i:?} vs {q:?}"
+        );
+    }
 }

@@ -62,7 +62,8 @@ pub fn run(args: &Args) -> Result<()> {
     let terrain_spec = match &args.terrain {
         None => TerrainSpec::default(),
         Some(p) => {
-            let text = std::fs::read_to_string(p).with_context(|| format!("reading terrain file {p}"))?;
+            let text =
+                std::fs::read_to_string(p).with_context(|| format!("reading terrain file {p}"))?;
             TerrainSpec::from_toml(&text).with_context(|| format!("terrain file {p}"))?
         }
     };
@@ -90,7 +91,8 @@ pub fn run(args: &Args) -> Result<()> {
         // A second handler cannot be set in one process (tests run one command each).
         let _ = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst));
     }
-    let bar = ProgressBar::with_draw_target(Some(sim.total_steps() as u64), ProgressDrawTarget::hidden());
+    let bar =
+        ProgressBar::with_draw_target(Some(sim.total_steps() as u64), ProgressDrawTarget::hidden());
     bar.set_style(
         ProgressStyle::with_template("{spinner} simulating {bar:40} {percent}% ({eta} left)")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
@@ -127,8 +129,12 @@ pub fn run(args: &Args) -> Result<()> {
         );
     }
     let sim_s = sim.time();
-    let summary = summarize(&sim.trajectory, gait.period(), args.skip_cycles.min(sim_s as usize))
-        .or_else(|| summarize(&sim.trajectory, gait.period(), 0));
+    let summary = summarize(
+        &sim.trajectory,
+        gait.period(),
+        args.skip_cycles.min(sim_s as usize),
+    )
+    .or_else(|| summarize(&sim.trajectory, gait.period(), 0));
     let Some(summary) = summary else {
         bail!(
             "{} of simulated time is less than one whole cycle ({:.3} s): nothing to average{}",
@@ -155,7 +161,7 @@ pub fn run(args: &Args) -> Result<()> {
         .collect();
     let st = &sim.stats;
     let extra = json!({
-        "engine": "shape",
+        "engine": args.engine,
         "mode": mode.name(),
         "terrain": terrain.name(),
         "sim_s": sim_s,
@@ -177,9 +183,18 @@ pub fn run(args: &Args) -> Result<()> {
         map.extend(e);
     }
     let value = serde_json::Value::Object(map);
-    std::fs::write(out.join("summary.json"), serde_json::to_string_pretty(&value)? + "\n")?;
+    std::fs::write(
+        out.join("summary.json"),
+        serde_json::to_string_pretty(&value)? + "\n",
+    )?;
     let png = out.join("paths.png");
-    let title = format!("{} on {}: CM paths, {} engine ({})", gait.name, formation.name, "shape", mode.name());
+    let title = format!(
+        "{} on {}: CM paths, {} engine ({})",
+        gait.name,
+        formation.name,
+        "shape",
+        mode.name()
+    );
     let bodies: Vec<&str> = ["M11", "M13", "M31", "M33", "M22"]
         .into_iter()
         .filter(|b| sim.trajectory.bodies.iter().any(|n| n == b))
@@ -188,7 +203,14 @@ pub fn run(args: &Args) -> Result<()> {
     if args.json {
         println!("{}", serde_json::to_string(&value)?);
     } else {
-        println!("wormesh simulate: {} on {} ({}), {} engine, {} mode", gait.name, formation.name, gait.description, "shape", mode.name());
+        println!(
+            "wormesh simulate: {} on {} ({}), {} engine, {} mode",
+            gait.name,
+            formation.name,
+            gait.description,
+            args.engine,
+            mode.name()
+        );
         println!(
             "  {:.1} s simulated ({:.2} cycles, dt {:.4} s) in {:.2} s wall: {:.0}x real time",
             sim_s,
@@ -197,13 +219,23 @@ pub fn run(args: &Args) -> Result<()> {
             wall_s,
             sim_s / wall_s
         );
-        println!("  mean body velocity over {} cycles (gait frame: y along the active chains)", summary.cycles);
-        println!("    v_x {:>9.4} mm/s (transverse)   v_y {:>9.4} mm/s (along)", mm(summary.v_x), mm(summary.v_y));
+        println!(
+            "  mean body velocity over {} cycles (gait frame: y along the active chains)",
+            summary.cycles
+        );
+        println!(
+            "    v_x {:>9.4} mm/s (transverse)   v_y {:>9.4} mm/s (along)",
+            mm(summary.v_x),
+            mm(summary.v_y)
+        );
         println!(
             "    heading {:.4} deg/s, {:.4} deg per cycle; turning radius {}",
             summary.omega.to_degrees(),
             summary.heading_per_cycle.to_degrees(),
-            summary.turning_radius.map(|r| format!("{:.0} mm", mm(r))).unwrap_or_else(|| "none (straight)".into())
+            summary
+                .turning_radius
+                .map(|r| format!("{:.0} mm", mm(r)))
+                .unwrap_or_else(|| "none (straight)".into())
         );
         let d: Vec<String> = summary
             .per_cycle_displacement
@@ -219,10 +251,18 @@ pub fn run(args: &Args) -> Result<()> {
         if interrupted {
             println!("  interrupted: the summary covers the finished cycles");
         }
-        println!("  wrote {}, {}, {}", csv_path.display(), out.join("summary.json").display(), png.display());
+        println!(
+            "  wrote {}, {}, {}",
+            csv_path.display(),
+            out.join("summary.json").display(),
+            png.display()
+        );
     }
     if interrupted {
-        bail!("interrupted at t = {sim_s:.2} s; finished results kept in {}", out.display());
+        bail!(
+            "interrupted at t = {sim_s:.2} s; finished results kept in {}",
+            out.display()
+        );
     }
     Ok(())
 }
@@ -234,7 +274,8 @@ struct TrajectoryWriter {
 
 impl TrajectoryWriter {
     fn create(path: &std::path::Path, bodies: &[String]) -> Result<Self> {
-        let mut w = csv::Writer::from_path(path).with_context(|| format!("writing {}", path.display()))?;
+        let mut w =
+            csv::Writer::from_path(path).with_context(|| format!("writing {}", path.display()))?;
         let mut header = vec!["t_s".to_string(), "heading_deg".to_string()];
         for b in bodies {
             header.push(format!("{b}_x_mm"));
@@ -246,7 +287,10 @@ impl TrajectoryWriter {
 
     fn write_from(&mut self, tr: &wormesh_core::trajectory::Trajectory, from: usize) -> Result<()> {
         for k in from..tr.len() {
-            let mut record = vec![format!("{:.6}", tr.t[k]), format!("{:.6}", tr.heading[k].to_degrees())];
+            let mut record = vec![
+                format!("{:.6}", tr.t[k]),
+                format!("{:.6}", tr.heading[k].to_degrees()),
+            ];
             for p in tr.row(k) {
                 record.push(format!("{:.6}", p[0] * 1e3));
                 record.push(format!("{:.6}", p[1] * 1e3));

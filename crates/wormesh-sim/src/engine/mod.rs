@@ -193,7 +193,10 @@ impl<'a> Simulation<'a> {
             return Err(SimError::Config {
                 field: "dt".into(),
                 value: format!("{dt} s"),
-                allowed: format!("a time step in (0, {:.4}] s (an eighth of the period)", period / 8.0),
+                allowed: format!(
+                    "a time step in (0, {:.4}] s (an eighth of the period)",
+                    period / 8.0
+                ),
             });
         }
         // Whole steps per cycle keep samples on cycle boundaries.
@@ -201,7 +204,11 @@ impl<'a> Simulation<'a> {
         let dt = period / per_cycle;
         let steps = (config.cycles * per_cycle).round() as usize;
         let mut engine: Box<dyn Engine> = match config.mode {
-            Mode::QuasiStatic => Box::new(quasi_static::QuasiStatic::new(model, terrain, config.eps_min)),
+            Mode::QuasiStatic => Box::new(quasi_static::QuasiStatic::new(
+                model,
+                terrain,
+                config.eps_min,
+            )),
             Mode::Inertial => Box::new(inertial::Inertial::new(model, terrain)),
         };
         engine.start()?;

@@ -36,21 +36,35 @@ impl<'a> QuasiStatic<'a> {
     }
 
     fn unstable(t: f64, reason: &str) -> SimError {
-        SimError::Unstable { t, reason: reason.into() }
+        SimError::Unstable {
+            t,
+            reason: reason.into(),
+        }
     }
 }
 
 impl Engine for QuasiStatic<'_> {
     fn start(&mut self) -> Result<(), SimError> {
         self.model.eval_points(0.0, &mut self.frame);
-        let s = stand(self.terrain, self.model.mass, &self.frame.points, 0.0, 0.0, 0.0, None)
-            .ok_or_else(|| Self::unstable(0.0, "no vertical balance at the start"))?;
+        let s = stand(
+            self.terrain,
+            self.model.mass,
+            &self.frame.points,
+            0.0,
+            0.0,
+            0.0,
+            None,
+        )
+        .ok_or_else(|| Self::unstable(0.0, "no vertical balance at the start"))?;
         self.stance = (s.z, s.roll, s.pitch);
         Ok(())
     }
 
     fn pose(&self) -> (Pose2, Rotation3<f64>) {
-        (self.pose, orientation(self.pose.theta, self.stance.1, self.stance.2))
+        (
+            self.pose,
+            orientation(self.pose.theta, self.stance.1, self.stance.2),
+        )
     }
 
     fn step(&mut self, t: f64, dt: f64, stats: &mut ContactStats) -> Result<(), SimError> {
@@ -72,7 +86,13 @@ impl Engine for QuasiStatic<'_> {
         )
         .ok_or_else(|| Self::unstable(t_mid, "no vertical balance (the mesh cannot stand)"))?;
         self.mid_stance = Some((s.z, s.roll, s.pitch));
-        let drifts = drift_velocities(&self.frame.points, &self.frame.point_rates, theta_mid, &s, &u_dot);
+        let drifts = drift_velocities(
+            &self.frame.points,
+            &self.frame.point_rates,
+            theta_mid,
+            &s,
+            &u_dot,
+        );
         let mut weights = Vec::with_capacity(s.normals.len());
         let mut levers = Vec::with_capacity(s.normals.len());
         let mut drift2 = Vec::with_capacity(s.normals.len());
@@ -109,12 +129,19 @@ impl Engine for QuasiStatic<'_> {
         self.pose = self.pose.advanced(&start_twist, dt);
         self.twist = nu;
         if s.max_depth > 0.5 * self.model.cm_size {
-            return Err(Self::unstable(t_mid, "contacts sink deeper than half a CM: the ground is too soft"));
+            return Err(Self::unstable(
+                t_mid,
+                "contacts sink deeper than half a CM: the ground is too soft",
+            ));
         }
         // The stance at the end of the step, for the recorded orientation: the midpoint's
         // carried on by its rate (the next step solves its own midpoint).
         let half = 0.5 * dt;
-        self.stance = (s.z + half * u_dot[0], s.roll + half * u_dot[1], s.pitch + half * u_dot[2]);
+        self.stance = (
+            s.z + half * u_dot[0],
+            s.roll + half * u_dot[1],
+            s.pitch + half * u_dot[2],
+        );
         if !self.pose.x.is_finite() || !self.pose.theta.is_finite() {
             return Err(Self::unstable(t + dt, "non-finite pose"));
         }

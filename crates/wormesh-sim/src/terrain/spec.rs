@@ -11,7 +11,7 @@ pub const DEFAULT_STIFFNESS_N_PER_MM: f64 = 20.0;
 /// Default contact damping per contact point, N s/m (inertial mode).
 pub const DEFAULT_DAMPING_N_S_PER_M: f64 = 40.0;
 /// Default slip-velocity scale of the inertial mode's regularised friction, mm/s.
-pub const DEFAULT_SLIP_SCALE_MM_S: f64 = 0.1;
+pub const DEFAULT_SLIP_SCALE_MM_S: f64 = 0.01;
 
 /// The terrain spec as written in TOML; every field optional.
 #[derive(Debug, Clone, Default, Deserialize)]
@@ -44,10 +44,17 @@ impl TerrainSpec {
         if kind != "flat" {
             return Err(SpecError::unknown("terrain kind", "kind", kind, &["flat"]));
         }
-        let friction = check_range("friction", self.friction.unwrap_or(DEFAULT_FRICTION), 1e-3, 10.0, "")?;
+        let friction = check_range(
+            "friction",
+            self.friction.unwrap_or(DEFAULT_FRICTION),
+            1e-3,
+            10.0,
+            "",
+        )?;
         let stiffness = check_range(
             "stiffness_n_per_mm",
-            self.stiffness_n_per_mm.unwrap_or(DEFAULT_STIFFNESS_N_PER_MM),
+            self.stiffness_n_per_mm
+                .unwrap_or(DEFAULT_STIFFNESS_N_PER_MM),
             0.01,
             1e5,
             "N/mm",
@@ -86,9 +93,17 @@ mod tests {
         let t = TerrainSpec::default().build().unwrap();
         assert_eq!(t.friction(1.0, 2.0), DEFAULT_FRICTION);
         assert_eq!(t.contact().stiffness, 2e4);
-        let err = TerrainSpec::from_toml("friction = -1.0").unwrap().build().unwrap_err().to_string();
+        let err = TerrainSpec::from_toml("friction = -1.0")
+            .unwrap()
+            .build()
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("friction") && err.contains("-1"), "{err}");
-        let err = TerrainSpec::from_toml("kind = \"sand\"").unwrap().build().unwrap_err().to_string();
+        let err = TerrainSpec::from_toml("kind = \"sand\"")
+            .unwrap()
+            .build()
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("sand") && err.contains("flat"), "{err}");
         assert!(TerrainSpec::from_toml("frction = 1").is_err());
     }

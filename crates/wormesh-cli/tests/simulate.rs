@@ -1,0 +1,155 @@
+//! `wormesh simulate` through the CLI: summary keys, outputs, determinism, errors, Ctrl-C.
+
+mod common;
+use common::*;
+
+#[test]
+fn json_has_predict_keys_and_engine_keys_and_writes_outputs() {
+    let dir = scratch("sim-keys");
+    let v = json(
+        &dir,
+        &["simulate", "--gait", "table3", "--cycles", "2", "--json"],
+    );
+    for key in [
+        "v_x_mm_s",
+        "v_y_mm_s",
+        "omega_deg_s",
+        "heading_deg_per_cycle",
+        "turning_radius_mm",
+        "cycles",
+        "period_s",
+        "engine",
+        "sim_s",
+        "wall_s",
+        "slip",
+        "per_cycle_displacement_mm",
+    ] {
+        assert!(v.get(key).is_some(), "missing {key} in {v}");
+    }
+    assert_eq!(v["engine"], "shape");
+    assert_eq!(num(&v, "sim_s"), 80.0);
+    assert!(num(&v["per_cycle_displacement_mm"], "M22") > 0.0);
+    assert!(num(&v, "v_x_mm_s") < 0.0 && num(&v, "v_y_mm_s") > 0.0);
+    let out = dir.join("out/simulate/table3");
+    let png = std::fs::read(out.join("paths.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+    let width = u32::from_be_bytes([png[16], png[17], png[18], png[19]]);
+    let height = u32::from_be_bytes([png[20], png[21], png[22], png[23]]);
+    assert_eq!((width, height), (900, 900));
+    // A blank 900 x 900 image compresses to a few kB; axes, labels and paths do not.
+    assert!(png.len() > 20_000, "{} bytes", png.len());
+    let csv = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+    assert!(csv
+        .lines()
+        .next()
+        .unwrap()
+        .starts_with("t_s,heading_deg,COM_x_mm"));
+    assert_eq!(csv.lines().count(), 1 + 2 * 200 + 1);
+}
+
+#[test]
+fn two_runs_write_identical_csv() {
+    let dir = scratch("sim-determinism");
+    for out in ["a", "b"] {
+        json(
+            &dir,
+            &[
+                "simulate", "--gait", "table4", "--cycles", "2", "--json", "--out", out,
+            ],
+        );
+    }
+    let a = std::fs::read(dir.join("a/trajectory.csv")).unwrap();
+    let b = std::fs::read(dir.join("b/trajectory.csv")).unwrap();
+    assert!(a.len() > 1000);
+    assert_eq!(a, b);
+}
+
+#[test]
+fn inertial_mode_runs_the_fast_steering_gait() {
+    let dir = scratch("sim-inertial");
+    let v = json(
+        &dir,
+        &[
+            "simulate", "--gait", "table4", "--mode", "inertial", "--cycles", "2", "--json",
+        ],
+    );
+    assert_eq!(v["mode"], "inertial");
+    assert!(num(&v, "heading_deg_per_cycle").abs() > 1.0, "{v}");
+}
+
+#[test]
+fn bad_engine_mode_dt_and_terrain_are_errors() {
+    let dir = scratch("sim-errors");
+    let err = failure(&dir, &["simulate", "--gait", "fig9a", "--engine", "bullet"]);
+    assert!(err.contains("bullet") && err.contains("shape"), "{err}");
+    let err = failure(&dir, &["simulate", "--gait", "fig9a", "--mode", "fast"]);
+    assert!(
+        err.contains("fast") && err.contains("quasi-static"),
+        "{err}"
+    );
+    let err = failure(&dir, &["simulate", "--gait", "fig9a", "--dt", "2"]);
+    assert!(err.contains("dt") && err.contains("0.5000"), "{err}");
+    std::fs::write(dir.join("t.toml"), "friction = nan\n").unwrap();
+    let err = failure(
+        &dir,
+        &["simulate", "--gait", "fig9a", "--terrain", "t.toml"],
+    );
+    assert!(err.contains("friction") && err.contains("NaN"), "{err}");
+}
+
+#[test]
+fn an_unstable_run_stops_with_a_message_and_keeps_its_trajectory() {
+    let dir = scratch("sim-unstable");
+    // Ground far too soft for the mesh: it sinks by more than half a CM.
+    std::fs::write(dir.join("mud.toml"), "stiffness_n_per_mm = 0.01\n").unwrap();
+    let err = failure(
+        &dir,
+        &[
+            "simulate",
+            "--gait",
+            "fig9a",
+            "--terrain",
+            "mud.toml",
+            "--out",
+            "o",
+        ],
+    );
+    assert!(
+        err.contains("unstable") && err.contains("o/trajectory.csv"),
+        "{err}"
+    );
+    assert!(!err.contains("NaN") && !err.contains("panicked"), "{err}");
+    let csv = std::fs::read_to_string(dir.join("o/trajectory.csv")).unwrap();
+    assert!(csv.lines().count() >= 1);
+}
+
+#[cfg(unix)]
+#[test]
+fn ctrl_c_keeps_the_finished_rows() {
+    use std::process::{Command, Stdio};
+    let dir = scratch("sim-ctrlc");
+    let child = Command::new(env!("CARGO_BIN_EXE_wormesh"))
+        .args([
+            "simulate", "--gait", "fig9a", "--mode", "inertial", "--cycles", "2000", "--out", "o",
+        ])
+        .current_dir(&dir)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(2500));
+    let status = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let out = child.wait_with_output().unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("interrupted"), "{err}");
+    let csv = std::fs::read_to_string(dir.join("o/trajectory.csv")).unwrap();
+    assert!(csv.lines().count() > 100, "{} lines", csv.lines().count());
+    // Every written row is complete.
+    let cols = csv.lines().next().unwrap().split(',').count();
+    assert!(csv.lines().all(|l| l.split(',').count() == cols));
+}
