@@ -65,6 +65,21 @@ fn two_runs_write_identical_csv() {
 }
 
 #[test]
+fn table4_turns_and_its_larger_a_h_ends_travel_further() {
+    let dir = scratch("sim-c5");
+    let v = json(
+        &dir,
+        &["simulate", "--gait", "table4", "--cycles", "3", "--json"],
+    );
+    assert!(num(&v, "heading_deg_per_cycle").abs() > 1.0, "{v}");
+    assert!(num(&v, "turning_radius_mm") > 0.0);
+    assert!(
+        num(&v, "first_ends_mm_per_cycle") > num(&v, "last_ends_mm_per_cycle"),
+        "{v}"
+    );
+}
+
+#[test]
 fn inertial_mode_runs_the_fast_steering_gait() {
     let dir = scratch("sim-inertial");
     let v = json(

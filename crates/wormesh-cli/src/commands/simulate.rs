@@ -160,7 +160,27 @@ pub fn run(args: &Args) -> Result<()> {
         .map(|(n, d)| (n.clone(), json!(mm(*d))))
         .collect();
     let st = &sim.stats;
+    // Mean per-cycle travel of the active chains' first and last end CMs (Fig. 7 P_odd, P_even).
+    let grounding = formation.grounding(gait.active);
+    let end_mean = |end: wormesh_core::formation::ChainEnd| {
+        let values: Vec<f64> = grounding
+            .points
+            .iter()
+            .filter(|p| p.end == end)
+            .filter_map(|p| {
+                let name = formation.cells()[p.cell].name();
+                summary
+                    .per_cycle_displacement
+                    .iter()
+                    .find(|(n, _)| *n == name)
+                    .map(|(_, d)| *d)
+            })
+            .collect();
+        mm(values.iter().sum::<f64>() / values.len().max(1) as f64)
+    };
     let extra = json!({
+        "first_ends_mm_per_cycle": end_mean(wormesh_core::formation::ChainEnd::First),
+        "last_ends_mm_per_cycle": end_mean(wormesh_core::formation::ChainEnd::Last),
         "engine": args.engine,
         "mode": mode.name(),
         "terrain": terrain.name(),
