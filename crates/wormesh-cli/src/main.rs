@@ -4,6 +4,7 @@ mod commands;
 mod input;
 mod output;
 mod plot;
+mod runner;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -29,6 +30,10 @@ enum Command {
     Shape(commands::shape::Args),
     /// Simulate a gait with ground contact (the shape-driven engine).
     Simulate(commands::simulate::Args),
+    /// Run every paper case, check the claims C1-C7, write report.md and plots.
+    Reproduce(commands::reproduce::Args),
+    /// Sweep a grid of gait parameters in parallel; CSV and a Fig. 9f-style map.
+    Sweep(commands::sweep::Args),
 }
 
 fn main() -> ExitCode {
@@ -39,6 +44,8 @@ fn main() -> ExitCode {
         Command::Presets => commands::presets::run(),
         Command::Shape(args) => commands::shape::run(&args),
         Command::Simulate(args) => commands::simulate::run(&args),
+        Command::Reproduce(args) => commands::reproduce::run_reproduce(&args),
+        Command::Sweep(args) => commands::sweep::run_sweep(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

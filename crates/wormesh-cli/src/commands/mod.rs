@@ -3,5 +3,7 @@
 pub mod gait;
 pub mod predict;
 pub mod presets;
+pub mod reproduce;
 pub mod shape;
 pub mod simulate;
+pub mod sweep;

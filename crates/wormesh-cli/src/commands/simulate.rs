@@ -2,7 +2,7 @@
 
 use crate::input::GaitArgs;
 use crate::output::{mm, motion_json, Motion};
-use crate::plot::paths_png;
+use crate::plot;
 use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde_json::json;
@@ -219,7 +219,7 @@ pub fn run(args: &Args) -> Result<()> {
         .into_iter()
         .filter(|b| sim.trajectory.bodies.iter().any(|n| n == b))
         .collect();
-    paths_png(&png, &title, &sim.trajectory, &bodies)?;
+    plot::write(&out.join("paths"), &plot::paths(&title, &sim.trajectory, &bodies))?;
     if args.json {
         println!("{}", serde_json::to_string(&value)?);
     } else {

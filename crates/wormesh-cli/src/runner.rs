@@ -1,0 +1,145 @@
+//! One gait through one source of motion (the kinematic model or an engine), summarised
+//! the same way: what `reproduce`, `sweep` and `calibrate` compare.
+
+use anyhow::{anyhow, Result};
+use wormesh_core::analysis::summarize;
+use wormesh_core::formation::ChainEnd;
+use wormesh_core::kinematics::{predict, SideVelocityModel};
+use wormesh_core::trajectory::Trajectory;
+use wormesh_core::{Formation, Gait};
+use wormesh_sim::{BodyModel, Mode, SimConfig, Simulation, Terrain};
+
+/// A source of motion.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Source {
+    /// The kinematic model (Eqs. 2-9) with the analytic side velocities.
+    Kinematics,
+    /// The shape-driven engine in one of its modes.
+    Shape(Mode),
+}
+
+impl Source {
+    /// A label for reports.
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::Kinematics => "kinematic model",
+            Self::Shape(Mode::QuasiStatic) => "shape engine, quasi-static",
+            Self::Shape(Mode::Inertial) => "shape engine, inertial",
+        }
+    }
+
+    /// Parses `shape` / `shape-inertial` / `kinematics`.
+    pub fn parse(s: &str) -> Result<Self> {
+        match s {
+            "shape" | "shape-quasi-static" => Ok(Self::Shape(Mode::QuasiStatic)),
+            "shape-inertial" => Ok(Self::Shape(Mode::Inertial)),
+            "kinematics" => Ok(Self::Kinematics),
+            other => Err(anyhow!(
+                "`--engine {other}` is unknown: allowed `shape` (quasi-static), `shape-inertial` or `kinematics`"
+            )),
+        }
+    }
+}
+
+/// The summary of one run, SI.
+#[derive(Debug, Clone)]
+pub struct Outcome {
+    /// v_x, v_y in the gait frame, m/s.
+    pub v: [f64; 2],
+    /// Heading rate, rad/s.
+    pub omega: f64,
+    /// Heading change per cycle, rad.
+    pub heading_per_cycle: f64,
+    /// Turning radius, m.
+    pub turning_radius: Option<f64>,
+    /// Mean per-cycle travel of the first and of the last chain ends, m.
+    pub ends: [f64; 2],
+    /// Contact slip relative to the body speed (engines only).
+    pub slip: Option<f64>,
+    /// Ground-frame trajectory of the centre of mass and the CMs.
+    pub trajectory: Trajectory,
+    /// Wall-clock time, s.
+    pub wall_s: f64,
+}
+
+impl Outcome {
+    /// Speed, m/s.
+    pub fn speed(&self) -> f64 {
+        self.v[0].hypot(self.v[1])
+    }
+
+    /// Direction of motion in the gait frame, degrees from +x.
+    pub fn direction_deg(&self) -> f64 {
+        (self.v[1] + 0.0).atan2(self.v[0] + 0.0).to_degrees()
+    }
+}
+
+/// Runs `gait` on `formation` through `source` for `cycles` cycles (the first
+/// `skip` left out of the averages).
+pub fn run(
+    formation: &Formation,
+    gait: &Gait,
+    terrain: &dyn Terrain,
+    source: Source,
+    model: &dyn SideVelocityModel,
+    cycles: f64,
+    skip: usize,
+) -> Result<Outcome> {
+    let start = std::time::Instant::now();
+    let grounding = formation.grounding(gait.active);
+    let ends = |per_cycle: &[(String, f64)]| -> [f64; 2] {
+        let mean = |end: ChainEnd| {
+            let v: Vec<f64> = grounding
+                .points
+                .iter()
+                .filter(|p| p.end == end)
+                .filter_map(|p| {
+                    let name = formation.cells()[p.cell].name();
+                    per_cycle.iter().find(|(n, _)| *n == name).map(|(_, d)| *d)
+                })
+                .collect();
+            v.iter().sum::<f64>() / v.len().max(1) as f64
+        };
+        [mean(ChainEnd::First), mean(ChainEnd::Last)]
+    };
+    match source {
+        Source::Kinematics => {
+            let p = predict(formation, gait, model, cycles, 20);
+            Ok(Outcome {
+                v: [p.twist.v_x, p.twist.v_y],
+                omega: p.twist.omega,
+                heading_per_cycle: p.heading_per_cycle(),
+                turning_radius: p.turning_radius(),
+                ends: [p.sides.v_l.abs() * p.period, p.sides.v_r.abs() * p.period],
+                slip: None,
+                trajectory: p.trajectory,
+                wall_s: start.elapsed().as_secs_f64(),
+            })
+        }
+        Source::Shape(mode) => {
+            let config = SimConfig {
+                mode,
+                cycles,
+                ..SimConfig::default()
+            };
+            let body = BodyModel::build(formation, gait, config.shape_samples, config.harmonics);
+            let mut sim = Simulation::new(formation, gait, terrain, &body, config)?;
+            while !sim.done() {
+                sim.step()?;
+            }
+            let s = summarize(&sim.trajectory, gait.period(), skip)
+                .or_else(|| summarize(&sim.trajectory, gait.period(), 0))
+                .ok_or_else(|| anyhow!("less than one cycle simulated"))?;
+            Ok(Outcome {
+                v: [s.v_x, s.v_y],
+                omega: s.omega,
+                heading_per_cycle: s.heading_per_cycle,
+                turning_radius: s.turning_radius,
+                ends: ends(&s.per_cycle_displacement),
+                slip: Some(sim.stats.slip_ratio()),
+                trajectory: sim.trajectory,
+                wall_s: start.elapsed().as_secs_f64(),
+            })
+        }
+    }
+}
