@@ -11,7 +11,7 @@ pub struct GaitArgs {
     /// A preset name (see `wormesh presets`) or a gait TOML file.
     #[arg(long, short = 'g')]
     pub gait: String,
-    /// A formation TOML file [default: the 3x3 isotropic composition].
+    /// A formation: `imc` (default), `wormesh2-prototype` or a TOML file.
     #[arg(long, short = 'f')]
     pub formation: Option<String>,
     /// Override a gait value: NAME=VALUE (e.g. sigma=1.5pi, A_h=pi/60, A_h2=pi/64, Mjy3.Delta=0.1pi).
@@ -52,10 +52,14 @@ impl GaitArgs {
     }
 }
 
-/// The formation of a TOML file, or the 3x3 isotropic composition.
+/// The formation of a preset name (`imc`, `wormesh2-prototype`) or a TOML file, or the
+/// 3x3 isotropic composition.
 pub fn load_formation(path: Option<&str>) -> Result<Formation> {
     match path {
         None => Ok(Formation::imc()),
+        Some(name) if Formation::preset(name).is_some() && !Path::new(name).is_file() => {
+            Ok(Formation::preset(name).expect("checked above")?)
+        }
         Some(p) => {
             let text = std::fs::read_to_string(p)
                 .with_context(|| format!("reading formation file {p}"))?;

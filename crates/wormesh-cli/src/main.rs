@@ -34,6 +34,9 @@ enum Command {
     Reproduce(commands::reproduce::Args),
     /// Sweep a grid of gait parameters in parallel; CSV and a Fig. 9f-style map.
     Sweep(commands::sweep::Args),
+    /// Calibrate the kinematic model to the engine, or the engine to the prototype.
+    #[command(subcommand)]
+    Calibrate(commands::calibrate::CalibrateCommand),
 }
 
 fn main() -> ExitCode {
@@ -46,6 +49,7 @@ fn main() -> ExitCode {
         Command::Simulate(args) => commands::simulate::run(&args),
         Command::Reproduce(args) => commands::reproduce::run_reproduce(&args),
         Command::Sweep(args) => commands::sweep::run_sweep(&args),
+        Command::Calibrate(cmd) => commands::calibrate::run_calibrate(&cmd),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -12,7 +12,11 @@ static FONT: Once = Once::new();
 fn register_font() {
     FONT.call_once(|| {
         // The font is valid TTF data shipped by the dejavu crate.
-        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular());
+        let _ = plotters::style::register_font(
+            "sans-serif",
+            FontStyle::Normal,
+            dejavu::sans::regular(),
+        );
     });
 }
 
@@ -141,7 +145,10 @@ fn render_lines<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, l: &LinePlot)
     let ((x0, x1), (y0, y1)) = if l.equal_axes {
         let span = (x1 - x0).max(y1 - y0).max(1e-9) * 1.1;
         let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
-        ((cx - span / 2.0, cx + span / 2.0), (cy - span / 2.0, cy + span / 2.0))
+        (
+            (cx - span / 2.0, cx + span / 2.0),
+            (cy - span / 2.0, cy + span / 2.0),
+        )
     } else {
         (pad(x0, x1), pad(y0, y1))
     };
@@ -162,10 +169,15 @@ fn render_lines<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, l: &LinePlot)
     for (k, s) in l.series.iter().enumerate() {
         let colour = COLOURS[k % COLOURS.len()];
         chart
-            .draw_series(LineSeries::new(s.points.iter().copied(), colour.stroke_width(2)))
+            .draw_series(LineSeries::new(
+                s.points.iter().copied(),
+                colour.stroke_width(2),
+            ))
             .map_err(err)?
             .label(s.name.clone())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(3)));
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(3))
+            });
         if s.mark_start {
             if let Some(&p) = s.points.first() {
                 chart
@@ -185,24 +197,37 @@ fn render_lines<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, l: &LinePlot)
 }
 
 fn render_map<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, m: &ArrowMap) -> Result<()> {
-    let (x0, x1, y0, y1) =
-        bounds(m.arrows.iter().map(|a| (a.x, a.y))).ok_or_else(|| anyhow!("nothing to plot for {}", m.title))?;
+    let (x0, x1, y0, y1) = bounds(m.arrows.iter().map(|a| (a.x, a.y)))
+        .ok_or_else(|| anyhow!("nothing to plot for {}", m.title))?;
     let xs = distinct(m.arrows.iter().map(|a| a.x));
     let ys = distinct(m.arrows.iter().map(|a| a.y));
     // Arrow length: half a grid cell.
-    let cell_x = if xs.len() > 1 { (x1 - x0) / (xs.len() - 1) as f64 } else { 1.0 };
-    let cell_y = if ys.len() > 1 { (y1 - y0) / (ys.len() - 1) as f64 } else { 1.0 };
+    let cell_x = if xs.len() > 1 {
+        (x1 - x0) / (xs.len() - 1) as f64
+    } else {
+        1.0
+    };
+    let cell_y = if ys.len() > 1 {
+        (y1 - y0) / (ys.len() - 1) as f64
+    } else {
+        1.0
+    };
     let (vmin, vmax) = m
         .arrows
         .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), a| (lo.min(a.value), hi.max(a.value)));
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), a| {
+            (lo.min(a.value), hi.max(a.value))
+        });
     let (main, legend) = root.split_horizontally(880);
     let mut chart = ChartBuilder::on(&main)
         .caption(&m.title, ("sans-serif", 22))
         .margin(20)
         .x_label_area_size(50)
         .y_label_area_size(70)
-        .build_cartesian_2d((x0 - 0.6 * cell_x)..(x1 + 0.6 * cell_x), (y0 - 0.6 * cell_y)..(y1 + 0.6 * cell_y))
+        .build_cartesian_2d(
+            (x0 - 0.6 * cell_x)..(x1 + 0.6 * cell_x),
+            (y0 - 0.6 * cell_y)..(y1 + 0.6 * cell_y),
+        )
         .map_err(err)?;
     chart
         .configure_mesh()
@@ -212,14 +237,21 @@ fn render_map<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, m: &ArrowMap) -
         .draw()
         .map_err(err)?;
     let colour = |v: f64| {
-        let f = if vmax > vmin { (v - vmin) / (vmax - vmin) } else { 0.5 };
+        let f = if vmax > vmin {
+            (v - vmin) / (vmax - vmin)
+        } else {
+            0.5
+        };
         ViridisRGB::get_color(f)
     };
     for a in &m.arrows {
         let c = colour(a.value);
         let (ex, ey) = (a.x + 0.45 * cell_x * a.dx, a.y + 0.45 * cell_y * a.dy);
         chart
-            .draw_series(std::iter::once(PathElement::new(vec![(a.x, a.y), (ex, ey)], c.stroke_width(3))))
+            .draw_series(std::iter::once(PathElement::new(
+                vec![(a.x, a.y), (ex, ey)],
+                c.stroke_width(3),
+            )))
             .map_err(err)?;
         chart
             .draw_series(std::iter::once(Circle::new((ex, ey), 3, c.filled())))
@@ -236,12 +268,27 @@ fn render_map<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, m: &ArrowMap) -
         let f = k as f64 / 99.0;
         let y = bar_bottom - ((bar_bottom - bar_top) as f64 * f) as i32;
         legend
-            .draw(&Rectangle::new([(20, y - 3), (50, y + 3)], ViridisRGB::get_color(f).filled()))
+            .draw(&Rectangle::new(
+                [(20, y - 3), (50, y + 3)],
+                ViridisRGB::get_color(f).filled(),
+            ))
             .map_err(err)?;
     }
     let style = ("sans-serif", 14).into_font();
-    legend.draw_text(&format!("{vmax:.2}"), &style.color(&BLACK), (55, bar_top - 6)).map_err(err)?;
-    legend.draw_text(&format!("{vmin:.2}"), &style.color(&BLACK), (55, bar_bottom - 6)).map_err(err)?;
+    legend
+        .draw_text(
+            &format!("{vmax:.2}"),
+            &style.color(&BLACK),
+            (55, bar_top - 6),
+        )
+        .map_err(err)?;
+    legend
+        .draw_text(
+            &format!("{vmin:.2}"),
+            &style.color(&BLACK),
+            (55, bar_bottom - 6),
+        )
+        .map_err(err)?;
     legend
         .draw_text(&m.value_label, &style.color(&BLACK), (5, bar_top - 40))
         .map_err(err)?;

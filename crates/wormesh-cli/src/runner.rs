@@ -46,8 +46,6 @@ impl Source {
 pub struct Outcome {
     /// v_x, v_y in the gait frame, m/s.
     pub v: [f64; 2],
-    /// Heading rate, rad/s.
-    pub omega: f64,
     /// Heading change per cycle, rad.
     pub heading_per_cycle: f64,
     /// Turning radius, m.
@@ -58,8 +56,6 @@ pub struct Outcome {
     pub slip: Option<f64>,
     /// Ground-frame trajectory of the centre of mass and the CMs.
     pub trajectory: Trajectory,
-    /// Wall-clock time, s.
-    pub wall_s: f64,
 }
 
 impl Outcome {
@@ -85,7 +81,6 @@ pub fn run(
     cycles: f64,
     skip: usize,
 ) -> Result<Outcome> {
-    let start = std::time::Instant::now();
     let grounding = formation.grounding(gait.active);
     let ends = |per_cycle: &[(String, f64)]| -> [f64; 2] {
         let mean = |end: ChainEnd| {
@@ -107,13 +102,11 @@ pub fn run(
             let p = predict(formation, gait, model, cycles, 20);
             Ok(Outcome {
                 v: [p.twist.v_x, p.twist.v_y],
-                omega: p.twist.omega,
                 heading_per_cycle: p.heading_per_cycle(),
                 turning_radius: p.turning_radius(),
                 ends: [p.sides.v_l.abs() * p.period, p.sides.v_r.abs() * p.period],
                 slip: None,
                 trajectory: p.trajectory,
-                wall_s: start.elapsed().as_secs_f64(),
             })
         }
         Source::Shape(mode) => {
@@ -132,13 +125,11 @@ pub fn run(
                 .ok_or_else(|| anyhow!("less than one cycle simulated"))?;
             Ok(Outcome {
                 v: [s.v_x, s.v_y],
-                omega: s.omega,
                 heading_per_cycle: s.heading_per_cycle,
                 turning_radius: s.turning_radius,
                 ends: ends(&s.per_cycle_displacement),
-                slip: Some(sim.stats.slip_ratio()),
+                slip: sim.stats.slip_ratio(),
                 trajectory: sim.trajectory,
-                wall_s: start.elapsed().as_secs_f64(),
             })
         }
     }

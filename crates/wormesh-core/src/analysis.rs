@@ -14,7 +14,7 @@ pub struct MotionSummary {
     pub omega: f64,
     /// Heading change per cycle, rad.
     pub heading_per_cycle: f64,
-    /// Turning radius |v| / |omega|, m; None when the heading changes by less than 1e-9
+    /// Turning radius |v| / |omega|, m; None when the heading changes by less than 1e-6
     /// rad a cycle.
     pub turning_radius: Option<f64>,
     /// Mean distance each body travels per cycle, m, in the trajectory's body order.
@@ -79,7 +79,7 @@ pub fn summarize(tr: &Trajectory, period: f64, skip_cycles: usize) -> Option<Mot
     let omega = turn / duration;
     let (v_x, v_y) = (dx / duration, dy / duration);
     let heading_per_cycle = omega * period;
-    let turning_radius = (heading_per_cycle.abs() >= 1e-9).then(|| v_x.hypot(v_y) / omega.abs());
+    let turning_radius = (heading_per_cycle.abs() >= 1e-6).then(|| v_x.hypot(v_y) / omega.abs());
     let per_cycle_displacement = tr
         .bodies
         .iter()

@@ -2,10 +2,10 @@
 
 use crate::input::GaitArgs;
 use crate::output::{mm, motion_json, write_trajectory_csv, Motion};
-use anyhow::{ensure, Result};
+use anyhow::{ensure, Context, Result};
 use serde_json::json;
 use std::path::PathBuf;
-use wormesh_core::kinematics::{predict, NoSlip, Prediction};
+use wormesh_core::kinematics::{predict, Calibrated, NoSlip, Prediction, SideVelocityModel};
 use wormesh_core::{Formation, Gait};
 
 /// Options of `wormesh predict`.
@@ -22,6 +22,10 @@ pub struct Args {
     /// Output directory for trajectory.csv [default: out/predict/<gait>].
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// A calibrated side-velocity model (JSON from `wormesh calibrate model`) instead of
+    /// the analytic no-slip one.
+    #[arg(long)]
+    pub model: Option<PathBuf>,
     /// Print one JSON object instead of the text summary.
     #[arg(long)]
     pub json: bool,
@@ -40,10 +44,37 @@ pub fn run(args: &Args) -> Result<()> {
         args.samples_per_cycle
     );
     let (formation, gait) = args.gait.load()?;
+    let calibrated = match &args.model {
+        None => None,
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .with_context(|| format!("reading model {}", path.display()))?;
+            let m: Calibrated = serde_json::from_str(&text).with_context(|| {
+                format!(
+                    "model file {}: not a calibrated model (from `wormesh calibrate model`)",
+                    path.display()
+                )
+            })?;
+            ensure!(
+                m.is_compatible(),
+                "model file {}: {} f1 and {} f2 coefficients, this build expects {} and {}",
+                path.display(),
+                m.f1.len(),
+                m.f2.len(),
+                wormesh_core::kinematics::calibrated::F1_FEATURES,
+                wormesh_core::kinematics::calibrated::F2_FEATURES
+            );
+            Some(m)
+        }
+    };
+    let model: &dyn SideVelocityModel = match &calibrated {
+        Some(m) => m,
+        None => &NoSlip,
+    };
     let p = predict(
         &formation,
         &gait,
-        &NoSlip,
+        model,
         args.cycles,
         args.samples_per_cycle,
     );

@@ -21,9 +21,12 @@ pub struct Args {
     /// `shape` (quasi-static) or `shape-inertial`.
     #[arg(long, default_value = "all")]
     pub engine: String,
-    /// A formation TOML file [default: the 3x3 isotropic composition].
+    /// A formation: `imc` (default), `wormesh2-prototype` or a TOML file.
     #[arg(long, short = 'f')]
     pub formation: Option<String>,
+    /// A terrain TOML file [default: flat ground, mu = 0.5, 20 N/mm].
+    #[arg(long, short = 't')]
+    pub terrain: Option<String>,
     /// Output directory for report.md and the plots.
     #[arg(long, default_value = "out/reproduce")]
     pub out: PathBuf,
@@ -50,8 +53,16 @@ const CASES: &[Case] = &[
 
 /// Extra runs the claims need: (name, preset, overrides).
 const EXTRA: &[(&str, &str, &[&str])] = &[
-    ("table3-delta0.4", "table3", &["Delta=0.4pi", "name=table3-delta0.4"]),
-    ("table4-delta1-0.25", "table4", &["Delta1=0.25pi", "name=table4-delta1-0.25"]),
+    (
+        "table3-delta0.4",
+        "table3",
+        &["Delta=0.4pi", "name=table3-delta0.4"],
+    ),
+    (
+        "table4-delta1-0.25",
+        "table4",
+        &["Delta1=0.25pi", "name=table4-delta1-0.25"],
+    ),
 ];
 
 fn gait(formation: &Formation, preset: &str, sets: &[&str]) -> Result<Gait> {
@@ -68,12 +79,24 @@ pub fn run_reproduce(args: &Args) -> Result<()> {
     let formation = load_formation(args.formation.as_deref())?;
     let mut sources = vec![Source::Kinematics];
     match args.engine.as_str() {
-        "all" => sources.extend([Source::Shape(Mode::QuasiStatic), Source::Shape(Mode::Inertial)]),
+        "all" => sources.extend([
+            Source::Shape(Mode::QuasiStatic),
+            Source::Shape(Mode::Inertial),
+        ]),
         other => sources.push(Source::parse(other)?),
     }
-    let terrain = TerrainSpec::default().build()?;
+    let terrain = match &args.terrain {
+        None => TerrainSpec::default(),
+        Some(p) => {
+            let text =
+                std::fs::read_to_string(p).with_context(|| format!("reading terrain file {p}"))?;
+            TerrainSpec::from_toml(&text).with_context(|| format!("terrain file {p}"))?
+        }
+    }
+    .build()?;
     let plots_dir = args.out.join("plots");
-    std::fs::create_dir_all(&plots_dir).with_context(|| format!("creating {}", plots_dir.display()))?;
+    std::fs::create_dir_all(&plots_dir)
+        .with_context(|| format!("creating {}", plots_dir.display()))?;
     // Every (case, source) pair, in parallel.
     let mut jobs: Vec<(String, Gait, Source)> = Vec::new();
     for c in CASES {
@@ -88,7 +111,11 @@ pub fn run_reproduce(args: &Args) -> Result<()> {
             jobs.push((name.to_string(), g.clone(), s));
         }
     }
-    eprintln!("reproduce: {} runs on {} threads", jobs.len(), rayon::current_num_threads());
+    eprintln!(
+        "reproduce: {} runs on {} threads",
+        jobs.len(),
+        rayon::current_num_threads()
+    );
     let results: Vec<Result<(String, Source, Outcome)>> = jobs
         .par_iter()
         .map(|(name, g, s)| {
@@ -102,10 +129,18 @@ pub fn run_reproduce(args: &Args) -> Result<()> {
         })
         .collect();
     let results: Vec<(String, Source, Outcome)> = results.into_iter().collect::<Result<_>>()?;
-    let get = |name: &str, s: Source| results.iter().find(|r| r.0 == name && r.1 == s).map(|r| &r.2);
+    let get = |name: &str, s: Source| {
+        results
+            .iter()
+            .find(|r| r.0 == name && r.1 == s)
+            .map(|r| &r.2)
+    };
 
     let mut md = String::new();
-    writeln!(md, "# wormesh reproduce: the WORMESH-II sidewinding paper\n")?;
+    writeln!(
+        md,
+        "# wormesh reproduce: the WORMESH-II sidewinding paper\n"
+    )?;
     writeln!(
         md,
         "Formation: {} (CM spacing {:.0} mm). Sources: {}. Velocities in the gait frame (y along the \
@@ -119,12 +154,20 @@ pub fn run_reproduce(args: &Args) -> Result<()> {
     writeln!(md, "## Claims\n")?;
     let claims = claims(&sources, &get);
     for (id, held, text) in &claims {
-        writeln!(md, "- **{id}** {}: {text}", if *held { "held" } else { "not held" })?;
+        writeln!(
+            md,
+            "- **{id}** {}: {text}",
+            if *held { "held" } else { "not held" }
+        )?;
     }
     writeln!(md)?;
     for c in CASES {
         let g = gait(&formation, c.preset, c.sets)?;
-        writeln!(md, "## {}\n\n{}. Paper: {}.\n", c.name, g.description, c.paper)?;
+        writeln!(
+            md,
+            "## {}\n\n{}. Paper: {}.\n",
+            c.name, g.description, c.paper
+        )?;
         writeln!(
             md,
             "| source | v_x | v_y | speed | direction (deg) | heading (deg/cycle) | turning radius (mm) | first ends (mm/cycle) | last ends (mm/cycle) | slip |"
@@ -141,21 +184,33 @@ pub fn run_reproduce(args: &Args) -> Result<()> {
                     mm(o.speed()),
                     o.direction_deg(),
                     o.heading_per_cycle.to_degrees(),
-                    o.turning_radius.map(|r| format!("{:.0}", mm(r))).unwrap_or_else(|| "straight".into()),
+                    o.turning_radius
+                        .map(|r| format!("{:.0}", mm(r)))
+                        .unwrap_or_else(|| "straight".into()),
                     mm(o.ends[0]),
                     mm(o.ends[1]),
-                    o.slip.map(|v| format!("{v:.2}")).unwrap_or_else(|| "-".into()),
+                    o.slip
+                        .map(|v| format!("{v:.2}"))
+                        .unwrap_or_else(|| "-".into()),
                 )?;
             }
         }
-        let engine = sources.iter().rev().find(|s| matches!(s, Source::Shape(Mode::QuasiStatic))).or(sources.last());
+        let engine = sources
+            .iter()
+            .rev()
+            .find(|s| matches!(s, Source::Shape(Mode::QuasiStatic)))
+            .or(sources.last());
         if let Some(o) = engine.and_then(|&s| get(c.name, s)) {
             let stem = plots_dir.join(format!("{}_paths", c.name));
             let bodies: Vec<&str> = ["M11", "M13", "M31", "M33", "M22"]
                 .into_iter()
                 .filter(|b| o.trajectory.bodies.iter().any(|n| n == b))
                 .collect();
-            let title = format!("{}: CM paths ({})", c.name, engine.map(|s| s.label()).unwrap_or(""));
+            let title = format!(
+                "{}: CM paths ({})",
+                c.name,
+                engine.map(|s| s.label()).unwrap_or("")
+            );
             plot::write(&stem, &plot::paths(&title, &o.trajectory, &bodies))?;
             writeln!(md, "\n![{} paths](plots/{}_paths.png)\n", c.name, c.name)?;
         }
@@ -177,23 +232,46 @@ pub fn run_reproduce(args: &Args) -> Result<()> {
     for (id, held, text) in &claims {
         println!("{id} {}: {text}", if *held { "held" } else { "NOT held" });
     }
-    println!("wrote {} and plots in {} ({:.1} s)", report.display(), plots_dir.display(), start.elapsed().as_secs_f64());
+    println!(
+        "wrote {} and plots in {} ({:.1} s)",
+        report.display(),
+        plots_dir.display(),
+        start.elapsed().as_secs_f64()
+    );
     Ok(())
 }
 
 type Lookup<'a> = dyn Fn(&str, Source) -> Option<&'a Outcome> + 'a;
 
 fn ratio(a: f64, b: f64) -> f64 {
-    if b.abs() > 0.0 { a.abs() / b.abs() } else { f64::INFINITY }
+    if b.abs() > 0.0 {
+        a.abs() / b.abs()
+    } else {
+        f64::INFINITY
+    }
 }
 
 /// C1-C7 with the measured figures; C1-C5 per source, C6 held by any engine.
 fn claims<'a>(sources: &[Source], get: &Lookup<'a>) -> Vec<(String, bool, String)> {
     let mut out = Vec::new();
-    let engines: Vec<Source> = sources.iter().copied().filter(|s| *s != Source::Kinematics).collect();
+    let engines: Vec<Source> = sources
+        .iter()
+        .copied()
+        .filter(|s| *s != Source::Kinematics)
+        .collect();
     for &s in sources {
         let tag = s.label();
-        let (Some(pedal), Some(e), Some(t2), Some(a), Some(flip), Some(t3), Some(t3b), Some(t4), Some(t4b)) = (
+        let (
+            Some(pedal),
+            Some(e),
+            Some(t2),
+            Some(a),
+            Some(flip),
+            Some(t3),
+            Some(t3b),
+            Some(t4),
+            Some(t4b),
+        ) = (
             get("pedal", s),
             get("fig9e", s),
             get("table2", s),
@@ -203,14 +281,18 @@ fn claims<'a>(sources: &[Source], get: &Lookup<'a>) -> Vec<(String, bool, String
             get("table3-delta0.4", s),
             get("table4", s),
             get("table4-delta1-0.25", s),
-        ) else {
+        )
+        else {
             continue;
         };
         let c1 = ratio(pedal.v[0], pedal.v[1]);
         out.push((
             "C1".into(),
             c1 < 0.05 && pedal.v[1].abs() > 0.0,
-            format!("{tag}: pedal |v_x|/|v_y| = {c1:.2e} (v_y = {:.3} mm/s); held below 5 %", mm(pedal.v[1])),
+            format!(
+                "{tag}: pedal |v_x|/|v_y| = {c1:.2e} (v_y = {:.3} mm/s); held below 5 %",
+                mm(pedal.v[1])
+            ),
         ));
         let (c2a, c2b) = (ratio(e.v[1], e.v[0]), ratio(t2.v[1], t2.v[0]));
         out.push((
@@ -221,7 +303,11 @@ fn claims<'a>(sources: &[Source], get: &Lookup<'a>) -> Vec<(String, bool, String
         out.push((
             "C3".into(),
             a.v[0] * flip.v[0] < 0.0,
-            format!("{tag}: v_x = {:.3} (sigma = 0.5 pi) and {:.3} mm/s (1.5 pi)", mm(a.v[0]), mm(flip.v[0])),
+            format!(
+                "{tag}: v_x = {:.3} (sigma = 0.5 pi) and {:.3} mm/s (1.5 pi)",
+                mm(a.v[0]),
+                mm(flip.v[0])
+            ),
         ));
         let angle = |o: &Outcome| o.v[0].abs().atan2(o.v[1].abs()).to_degrees();
         let both = t3.v[0].abs() > 0.05 * t3.speed() && t3.v[1].abs() > 0.05 * t3.speed();
@@ -254,8 +340,11 @@ fn claims<'a>(sources: &[Source], get: &Lookup<'a>) -> Vec<(String, bool, String
     let mut c6 = false;
     for &s in &engines {
         if let (Some(a), Some(d)) = (get("fig9a", s), get("fig9d", s)) {
-            let unequal = (a.ends[0] - a.ends[1]).abs() / (0.5 * (a.ends[0] + a.ends[1])).max(1e-12);
-            let held = a.heading_per_cycle.abs() > 1e-3_f64.to_radians() && d.heading_per_cycle.abs() < a.heading_per_cycle.abs() && unequal > 0.01;
+            let unequal =
+                (a.ends[0] - a.ends[1]).abs() / (0.5 * (a.ends[0] + a.ends[1])).max(1e-12);
+            let held = a.heading_per_cycle.abs() > 1e-3_f64.to_radians()
+                && d.heading_per_cycle.abs() < a.heading_per_cycle.abs()
+                && unequal > 0.01;
             c6 |= held;
             c6_text.push(format!(
                 "{}: fig9a {:.4} deg/cycle, ends {:.2} / {:.2} mm ({:.1} % apart); fig9d {:.4} deg/cycle",
@@ -273,7 +362,8 @@ fn claims<'a>(sources: &[Source], get: &Lookup<'a>) -> Vec<(String, bool, String
     out.push(("C6".into(), c6, c6_text.join("; ")));
     // C7: the prototype's figures against each engine.
     for &s in &engines {
-        let (Some(t2), Some(t3), Some(t4)) = (get("table2", s), get("table3", s), get("table4", s)) else {
+        let (Some(t2), Some(t3), Some(t4)) = (get("table2", s), get("table3", s), get("table4", s))
+        else {
             continue;
         };
         let rel = |got: f64, want: f64| (got - want) / want;
@@ -289,7 +379,8 @@ fn claims<'a>(sources: &[Source], get: &Lookup<'a>) -> Vec<(String, bool, String
             held,
             format!(
                 "{}: table2 {:.2} mm/s (paper 2.5, {:+.0} %); table3 v_x {:.2} ({:+.0} %), v_y {:.2} mm/s ({:+.0} %); \
-                 table4 radius {:.0} mm (1860, {:+.0} %); within 25 % needs calibration (`wormesh calibrate prototype`)",
+                 table4 radius {:.0} mm (1860, {:+.0} %); held when all are within 25 %; the calibrated prototype: \
+                 `--formation wormesh2-prototype --terrain examples/wormesh2-prototype-terrain.toml` (docs/calibration.md)",
                 s.label(),
                 mm(t2.speed()),
                 100.0 * errs[0],
@@ -306,7 +397,11 @@ fn claims<'a>(sources: &[Source], get: &Lookup<'a>) -> Vec<(String, bool, String
 }
 
 /// Poses of the chain through the centre CM over one cycle, XY and ZX planes (body frame).
-fn chain_pose_plots(formation: &Formation, gait: &Gait, dir: &std::path::Path) -> Result<Vec<(&'static str, String)>> {
+fn chain_pose_plots(
+    formation: &Formation,
+    gait: &Gait,
+    dir: &std::path::Path,
+) -> Result<Vec<(&'static str, String)>> {
     let model = BodyModel::build(formation, gait, 64, 20);
     let centre = (0..formation.cells().len())
         .min_by(|&a, &b| {
@@ -319,21 +414,42 @@ fn chain_pose_plots(formation: &Formation, gait: &Gait, dir: &std::path::Path) -
         .find(|c| c.cells.contains(&centre))
         .map(|c| c.cells.clone())
         .unwrap_or_default();
-    let label = chain.iter().map(|&c| formation.cells()[c].name()).collect::<Vec<_>>().join("-");
+    let label = chain
+        .iter()
+        .map(|&c| formation.cells()[c].name())
+        .collect::<Vec<_>>()
+        .join("-");
     let mut frame = wormesh_sim::body_model::Frame::default();
     let mut out = Vec::new();
-    for (plane, file, axes) in [("XY plane", "fig9a_chain_xy", (0usize, 1usize)), ("ZX plane", "fig9a_chain_zx", (0, 2))] {
+    for (plane, file, axes) in [
+        ("XY plane", "fig9a_chain_xy", (0usize, 1usize)),
+        ("ZX plane", "fig9a_chain_zx", (0, 2)),
+    ] {
         let mut series = Vec::new();
         for k in 0..8 {
             let t = gait.period() * k as f64 / 8.0;
             model.eval(t, &mut frame);
-            let pts = chain.iter().map(|&c| (frame.cms[c][axes.0] * 1e3, frame.cms[c][axes.1] * 1e3)).collect();
-            series.push(Series { name: format!("t = {:.2} s", t), points: pts, mark_start: true });
+            let pts = chain
+                .iter()
+                .map(|&c| (frame.cms[c][axes.0] * 1e3, frame.cms[c][axes.1] * 1e3))
+                .collect();
+            series.push(Series {
+                name: format!("t = {:.2} s", t),
+                points: pts,
+                mark_start: true,
+            });
         }
         let plot = Plot::Lines(LinePlot {
-            title: format!("{}: chain {label} over one cycle, {plane} (body frame)", gait.name),
+            title: format!(
+                "{}: chain {label} over one cycle, {plane} (body frame)",
+                gait.name
+            ),
             x_label: "X_b (mm)".into(),
-            y_label: if axes.1 == 1 { "Y_b (mm)".into() } else { "Z (mm)".into() },
+            y_label: if axes.1 == 1 {
+                "Y_b (mm)".into()
+            } else {
+                "Z (mm)".into()
+            },
             series,
             equal_axes: axes.1 == 1,
         });
@@ -345,7 +461,11 @@ fn chain_pose_plots(formation: &Formation, gait: &Gait, dir: &std::path::Path) -
 
 /// Joint angles (Eq. 1) of the first chain's JMs and their motor angles over two cycles.
 fn angle_plot(formation: &Formation, gait: &Gait, dir: &std::path::Path) -> Result<String> {
-    let chain = formation.chains_along(gait.active).next().map(|c| c.jms.clone()).unwrap_or_default();
+    let chain = formation
+        .chains_along(gait.active)
+        .next()
+        .map(|c| c.jms.clone())
+        .unwrap_or_default();
     let mut series = Vec::new();
     for &k in &chain {
         let jm = &formation.jms()[k];
@@ -366,14 +486,33 @@ fn angle_plot(formation: &Formation, gait: &Gait, dir: &std::path::Path) -> Resu
                 m2.push((t, b.to_degrees() / wormesh_core::gait::GEAR_RATIO));
             }
         }
-        series.push(Series { name: format!("{} pitch", names[0]), points: pitch, mark_start: false });
-        series.push(Series { name: format!("{} yaw", names[2]), points: yaw, mark_start: false });
-        series.push(Series { name: format!("{} phi1 / 4.8", jm.name), points: m1, mark_start: false });
-        series.push(Series { name: format!("{} phi2 / 4.8", jm.name), points: m2, mark_start: false });
+        series.push(Series {
+            name: format!("{} pitch", names[0]),
+            points: pitch,
+            mark_start: false,
+        });
+        series.push(Series {
+            name: format!("{} yaw", names[2]),
+            points: yaw,
+            mark_start: false,
+        });
+        series.push(Series {
+            name: format!("{} phi1 / 4.8", jm.name),
+            points: m1,
+            mark_start: false,
+        });
+        series.push(Series {
+            name: format!("{} phi2 / 4.8", jm.name),
+            points: m2,
+            mark_start: false,
+        });
     }
     let file = format!("{}_angles", gait.name);
     let plot = Plot::Lines(LinePlot {
-        title: format!("{}: joint angles (per joint) and motor angles / 4.8 (per JM)", gait.name),
+        title: format!(
+            "{}: joint angles (per joint) and motor angles / 4.8 (per JM)",
+            gait.name
+        ),
         x_label: "t (s)".into(),
         y_label: "angle (deg)".into(),
         series,

@@ -219,7 +219,10 @@ pub fn run(args: &Args) -> Result<()> {
         .into_iter()
         .filter(|b| sim.trajectory.bodies.iter().any(|n| n == b))
         .collect();
-    plot::write(&out.join("paths"), &plot::paths(&title, &sim.trajectory, &bodies))?;
+    plot::write(
+        &out.join("paths"),
+        &plot::paths(&title, &sim.trajectory, &bodies),
+    )?;
     if args.json {
         println!("{}", serde_json::to_string(&value)?);
     } else {
@@ -265,8 +268,8 @@ pub fn run(args: &Args) -> Result<()> {
             .collect();
         println!("  travel per cycle (mm): {}", d.join(", "));
         println!(
-            "  contacts: {}-{} loaded, normal force {:.3}-{:.2} N, sinkage up to {:.3} mm, slip {:.3} of body speed",
-            st.contacts_range.0, st.contacts_range.1, st.normal_range.0, st.normal_range.1, mm(st.max_depth), st.slip_ratio()
+            "  contacts: {}-{} loaded, normal force {:.3}-{:.2} N, sinkage up to {:.3} mm, slip {} of body speed",
+            st.contacts_range.0, st.contacts_range.1, st.normal_range.0, st.normal_range.1, mm(st.max_depth), st.slip_ratio().map(|s| format!("{s:.3}")).unwrap_or_else(|| "- (no motion)".into())
         );
         if interrupted {
             println!("  interrupted: the summary covers the finished cycles");

@@ -31,7 +31,7 @@ pub struct Args {
     /// The base gait: a preset or a TOML file.
     #[arg(long, short = 'g', default_value = "fig9a")]
     pub gait: String,
-    /// A formation TOML file [default: the 3x3 isotropic composition].
+    /// A formation: `imc` (default), `wormesh2-prototype` or a TOML file.
     #[arg(long, short = 'f')]
     pub formation: Option<String>,
     /// `shape` (quasi-static), `shape-inertial` or `kinematics`.
@@ -68,7 +68,13 @@ fn parse_param(s: &str) -> Result<Param> {
     let field = format!("--param {}", name.trim());
     let (a, b) = (parse_angle(&field, from)?, parse_angle(&field, to)?);
     let values: Vec<f64> = (0..steps)
-        .map(|k| if steps == 1 { a } else { a + (b - a) * k as f64 / (steps - 1) as f64 })
+        .map(|k| {
+            if steps == 1 {
+                a
+            } else {
+                a + (b - a) * k as f64 / (steps - 1) as f64
+            }
+        })
         .collect();
     Ok(Param {
         name: name.trim().to_string(),
@@ -80,18 +86,34 @@ fn parse_param(s: &str) -> Result<Param> {
 /// Runs `wormesh sweep`.
 pub fn run_sweep(args: &Args) -> Result<()> {
     let start = std::time::Instant::now();
-    let params: Vec<Param> = args.params.iter().map(|p| parse_param(p)).collect::<Result<_>>()?;
+    let params: Vec<Param> = args
+        .params
+        .iter()
+        .map(|p| parse_param(p))
+        .collect::<Result<_>>()?;
     let source = Source::parse(&args.engine)?;
     let formation = load_formation(args.formation.as_deref())?;
     let base = GaitArgs {
         gait: args.gait.clone(),
         formation: None,
-        set: args.fixed.iter().filter(|f| !f.starts_with("friction=")).cloned().collect(),
+        set: args
+            .fixed
+            .iter()
+            .filter(|f| !f.starts_with("friction="))
+            .cloned()
+            .collect(),
     }
     .spec()?;
     let mut friction = None;
-    for f in args.fixed.iter().filter_map(|f| f.strip_prefix("friction=")) {
-        friction = Some(f.parse::<f64>().with_context(|| format!("`--fixed friction={f}` is not a number"))?);
+    for f in args
+        .fixed
+        .iter()
+        .filter_map(|f| f.strip_prefix("friction="))
+    {
+        friction = Some(
+            f.parse::<f64>()
+                .with_context(|| format!("`--fixed friction={f}` is not a number"))?,
+        );
     }
     // The grid, row-major in the order the parameters were given.
     let total: usize = params.iter().map(|p| p.values.len()).product();
@@ -117,13 +139,22 @@ pub fn run_sweep(args: &Args) -> Result<()> {
             }
         }
         let gait = Gait::resolve(&spec, &formation).with_context(|| {
-            let at: Vec<String> = params.iter().zip(&idx).map(|(p, &i)| format!("{}={}", p.name, p.text[i])).collect();
+            let at: Vec<String> = params
+                .iter()
+                .zip(&idx)
+                .map(|(p, &i)| format!("{}={}", p.name, p.text[i]))
+                .collect();
             format!("sweep point {}", at.join(", "))
         })?;
-        let terrain = TerrainSpec { friction: mu, ..TerrainSpec::default() }.build()?;
+        let terrain = TerrainSpec {
+            friction: mu,
+            ..TerrainSpec::default()
+        }
+        .build()?;
         jobs.push((n, idx, gait, terrain));
     }
-    std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
     let csv_path = args.out.join("sweep.csv");
     let mut header: Vec<String> = vec!["index".into()];
     header.extend(params.iter().map(|p| p.name.clone()));
@@ -152,7 +183,11 @@ pub fn run_sweep(args: &Args) -> Result<()> {
                 let row: Vec<String> = rec.iter().map(String::from).collect();
                 if let Some(i) = row.first().and_then(|s| s.parse::<usize>().ok()) {
                     let idx = point(i);
-                    let same = params.iter().zip(&idx).enumerate().all(|(k, (p, &j))| row.get(k + 1) == Some(&p.text[j]));
+                    let same = params
+                        .iter()
+                        .zip(&idx)
+                        .enumerate()
+                        .all(|(k, (p, &j))| row.get(k + 1) == Some(&p.text[j]));
                     if i < total && same && row.last().map(|s| s == "ok").unwrap_or(false) {
                         done.insert(i, row);
                     }
@@ -197,7 +232,15 @@ pub fn run_sweep(args: &Args) -> Result<()> {
             }
             let mut row: Vec<String> = vec![n.to_string()];
             row.extend(params.iter().zip(idx).map(|(p, &i)| p.text[i].clone()));
-            match run(&formation, gait, terrain.as_ref(), source, &NoSlip, args.cycles, skip) {
+            match run(
+                &formation,
+                gait,
+                terrain.as_ref(),
+                source,
+                &NoSlip,
+                args.cycles,
+                skip,
+            ) {
                 Ok(o) => {
                     for v in [
                         mm(o.v[0]),
@@ -208,7 +251,11 @@ pub fn run_sweep(args: &Args) -> Result<()> {
                     ] {
                         row.push(format!("{v:.6}"));
                     }
-                    row.push(o.turning_radius.map(|r| format!("{:.3}", mm(r))).unwrap_or_default());
+                    row.push(
+                        o.turning_radius
+                            .map(|r| format!("{:.3}", mm(r)))
+                            .unwrap_or_default(),
+                    );
                     row.push(format!("{:.6}", mm(o.ends[0])));
                     row.push(format!("{:.6}", mm(o.ends[1])));
                     row.push(o.slip.map(|s| format!("{s:.6}")).unwrap_or_default());
@@ -220,11 +267,15 @@ pub fn run_sweep(args: &Args) -> Result<()> {
                 }
             }
             {
-                let mut w = writer.lock().map_err(|_| anyhow::anyhow!("CSV writer poisoned"))?;
+                let mut w = writer
+                    .lock()
+                    .map_err(|_| anyhow::anyhow!("CSV writer poisoned"))?;
                 w.write_record(&row)?;
                 w.flush()?;
             }
-            rows.lock().map_err(|_| anyhow::anyhow!("rows poisoned"))?.insert(*n, row);
+            rows.lock()
+                .map_err(|_| anyhow::anyhow!("rows poisoned"))?
+                .insert(*n, row);
             bar.inc(1);
             Ok(())
         })
@@ -233,7 +284,9 @@ pub fn run_sweep(args: &Args) -> Result<()> {
     for r in results {
         r?;
     }
-    let rows = rows.into_inner().map_err(|_| anyhow::anyhow!("rows poisoned"))?;
+    let rows = rows
+        .into_inner()
+        .map_err(|_| anyhow::anyhow!("rows poisoned"))?;
     // Rewrite in grid order so that the file does not depend on the threads' timing.
     {
         let mut w = csv::Writer::from_path(&csv_path)?;
@@ -244,9 +297,16 @@ pub fn run_sweep(args: &Args) -> Result<()> {
         w.flush()?;
     }
     let interrupted = stop.load(Ordering::SeqCst) && rows.len() < total;
-    let failed = rows.values().filter(|r| r.last().map(|s| s != "ok").unwrap_or(true)).count();
+    let failed = rows
+        .values()
+        .filter(|r| r.last().map(|s| s != "ok").unwrap_or(true))
+        .count();
     let value = |row: &Vec<String>, col: &str| -> Option<f64> {
-        header.iter().position(|h| h == col).and_then(|k| row.get(k)).and_then(|s| s.parse().ok())
+        header
+            .iter()
+            .position(|h| h == col)
+            .and_then(|k| row.get(k))
+            .and_then(|s| s.parse().ok())
     };
     let stem = args.out.join("map");
     let plot = if params.len() >= 2 {
@@ -254,15 +314,29 @@ pub fn run_sweep(args: &Args) -> Result<()> {
             .iter()
             .filter_map(|(&n, row)| {
                 let idx = point(n);
-                let (vx, vy, speed) = (value(row, "v_x_mm_s")?, value(row, "v_y_mm_s")?, value(row, "speed_mm_s")?);
+                let (vx, vy, speed) = (
+                    value(row, "v_x_mm_s")?,
+                    value(row, "v_y_mm_s")?,
+                    value(row, "speed_mm_s")?,
+                );
                 let len = vx.hypot(vy);
-                let (dx, dy) = if len > 0.0 { (vx / len, vy / len) } else { (0.0, 0.0) };
-                Some(Arrow { x: params[0].values[idx[0]], y: params[1].values[idx[1]], dx, dy, value: speed })
+                let (dx, dy) = if len > 0.0 {
+                    (vx / len, vy / len)
+                } else {
+                    (0.0, 0.0)
+                };
+                Some(Arrow {
+                    x: params[0].values[idx[0]],
+                    y: params[1].values[idx[1]],
+                    dx,
+                    dy,
+                    value: speed,
+                })
             })
             .collect();
         Plot::Map(ArrowMap {
             title: format!(
-                "{} sweep ({}): direction of motion (gait frame, x right, y up), speed",
+                "{} sweep, {}: direction (gait frame) and speed",
                 gait_name(&base),
                 source.label()
             ),
@@ -276,7 +350,10 @@ pub fn run_sweep(args: &Args) -> Result<()> {
             .iter()
             .map(|col| Series {
                 name: col.replace("_mm_s", ""),
-                points: rows.iter().filter_map(|(&n, row)| Some((params[0].values[point(n)[0]], value(row, col)?))).collect(),
+                points: rows
+                    .iter()
+                    .filter_map(|(&n, row)| Some((params[0].values[point(n)[0]], value(row, col)?)))
+                    .collect(),
                 mark_start: false,
             })
             .collect();
@@ -295,13 +372,25 @@ pub fn run_sweep(args: &Args) -> Result<()> {
         "wrote {} ({} of {total} gaits{}{}) and {}.png/.svg in {:.1} s",
         csv_path.display(),
         rows.len(),
-        if failed > 0 { format!(", {failed} failed") } else { String::new() },
-        if interrupted { ", interrupted: rerun to finish" } else { "" },
+        if failed > 0 {
+            format!(", {failed} failed")
+        } else {
+            String::new()
+        },
+        if interrupted {
+            ", interrupted: rerun to finish"
+        } else {
+            ""
+        },
         stem.display(),
         start.elapsed().as_secs_f64()
     );
     if interrupted {
-        bail!("interrupted; {} finished rows kept in {}", rows.len(), csv_path.display());
+        bail!(
+            "interrupted; {} finished rows kept in {}",
+            rows.len(),
+            csv_path.display()
+        );
     }
     Ok(())
 }

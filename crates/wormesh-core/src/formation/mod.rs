@@ -47,7 +47,25 @@ pub struct Formation {
     chains: Vec<Chain>,
 }
 
+/// Named formations: `imc` (the default) and `wormesh2-prototype` (as calibrated by
+/// `wormesh calibrate prototype` to the prototype's figures), `(name, TOML)`.
+pub const PRESETS: &[(&str, &str)] = &[
+    ("imc", include_str!("presets/imc.toml")),
+    (
+        "wormesh2-prototype",
+        include_str!("presets/wormesh2-prototype.toml"),
+    ),
+];
+
 impl Formation {
+    /// A named formation of [`PRESETS`].
+    pub fn preset(name: &str) -> Option<Result<Self, SpecError>> {
+        PRESETS
+            .iter()
+            .find(|p| p.0 == name)
+            .map(|p| Self::from_toml(p.1))
+    }
+
     /// The 3x3 isotropic module composition (IMC) with the default morphology.
     pub fn imc() -> Self {
         Self::from_spec(&FormationSpec::default()).expect("the IMC is a valid formation")
@@ -220,6 +238,15 @@ mod tests {
             err.contains("not connected") && err.contains("M33"),
             "{err}"
         );
+    }
+
+    #[test]
+    fn formation_presets_parse() {
+        for (name, _) in PRESETS {
+            let f = Formation::preset(name).unwrap().unwrap();
+            assert_eq!(f.cells().len(), 9, "{name}");
+        }
+        assert!(Formation::preset("hexagon").is_none());
     }
 
     #[test]

@@ -3,10 +3,12 @@
 //! radius, [`body_velocity`]), and the prediction of a gait's motion built from them.
 
 pub mod body_velocity;
+pub mod calibrated;
 pub mod pose;
 pub mod side_velocity;
 
 pub use body_velocity::{Geometry, SideVelocities};
+pub use calibrated::{Calibrated, Observation};
 pub use pose::{Pose2, Twist};
 pub use side_velocity::{ChainWave, NoSlip, SideVelocityModel};
 

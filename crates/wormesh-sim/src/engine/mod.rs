@@ -129,13 +129,11 @@ impl ContactStats {
         self.steps += 1;
     }
 
-    /// Mean slip speed of the contacts (load-weighted) relative to the mean body speed.
-    pub fn slip_ratio(&self) -> f64 {
-        if self.speed_sum > 0.0 {
-            self.slip_sum / self.speed_sum
-        } else {
-            0.0
-        }
+    /// Mean slip speed of the contacts (load-weighted) relative to the mean body speed;
+    /// None when the body does not move (mean speed below 1 um/s).
+    pub fn slip_ratio(&self) -> Option<f64> {
+        (self.steps > 0 && self.speed_sum / self.steps as f64 > 1e-6)
+            .then(|| self.slip_sum / self.speed_sum)
     }
 }
 

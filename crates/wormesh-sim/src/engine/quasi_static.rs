@@ -74,17 +74,22 @@ impl Engine for QuasiStatic<'_> {
         let y_mid = self.pose.y + 0.5 * dt * self.twist[1];
         self.model.eval_points(t_mid, &mut self.frame);
         let guess = self.mid_stance.unwrap_or(self.stance);
-        let (s, u_dot) = stand_with_rates(
-            self.terrain,
-            self.model.mass,
-            &self.frame.points,
-            Some(&self.frame.point_rates),
-            x_mid,
-            y_mid,
-            theta_mid,
-            Some(guess),
-        )
-        .ok_or_else(|| Self::unstable(t_mid, "no vertical balance (the mesh cannot stand)"))?;
+        let solve = |guess| {
+            stand_with_rates(
+                self.terrain,
+                self.model.mass,
+                &self.frame.points,
+                Some(&self.frame.point_rates),
+                x_mid,
+                y_mid,
+                theta_mid,
+                guess,
+            )
+        };
+        // From the last stance; failing that, from level ground.
+        let (s, u_dot) = solve(Some(guess))
+            .or_else(|| solve(None))
+            .ok_or_else(|| Self::unstable(t_mid, "no vertical balance (the mesh cannot stand)"))?;
         self.mid_stance = Some((s.z, s.roll, s.pitch));
         let drifts = drift_velocities(
             &self.frame.points,

@@ -1,0 +1,203 @@
+//! `wormesh reproduce`, `wormesh sweep` and `wormesh calibrate` through the CLI.
+
+mod common;
+use common::*;
+
+fn png_is_a_plot(path: &std::path::Path) {
+    let png = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    assert_eq!(&png[1..4], b"PNG", "{}", path.display());
+    let width = u32::from_be_bytes([png[16], png[17], png[18], png[19]]);
+    let height = u32::from_be_bytes([png[20], png[21], png[22], png[23]]);
+    assert!(
+        width >= 800 && height >= 600,
+        "{}: {width} x {height}",
+        path.display()
+    );
+    // A blank image of that size compresses to a few kB.
+    assert!(
+        png.len() > 15_000,
+        "{}: {} bytes",
+        path.display(),
+        png.len()
+    );
+}
+
+#[test]
+fn reproduce_writes_the_report_with_c1_to_c5_held_by_the_default_engine() {
+    let dir = scratch("reproduce");
+    let out = wormesh(&dir, &["reproduce", "--engine", "shape", "--out", "r"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report = std::fs::read_to_string(dir.join("r/report.md")).unwrap();
+    for c in ["C1", "C2", "C3", "C4", "C5"] {
+        let line = report
+            .lines()
+            .find(|l| l.contains(&format!("**{c}**")) && l.contains("shape engine, quasi-static"))
+            .unwrap_or_else(|| panic!("no {c} line for the engine:\n{report}"));
+        assert!(line.contains(" held:"), "{line}");
+    }
+    for c in ["C6", "C7"] {
+        assert!(report.contains(&format!("**{c}**")), "{c} missing");
+    }
+    for case in [
+        "fig9a",
+        "fig9d",
+        "fig9e",
+        "pedal",
+        "sigma-flipped",
+        "table2",
+        "table3",
+        "table4",
+    ] {
+        assert!(report.contains(&format!("## {case}")), "{case} missing");
+        png_is_a_plot(&dir.join(format!("r/plots/{case}_paths.png")));
+        assert!(dir.join(format!("r/plots/{case}_paths.svg")).is_file());
+    }
+    for plot in [
+        "fig9a_chain_xy",
+        "fig9a_chain_zx",
+        "fig9a_angles",
+        "table4_angles",
+    ] {
+        png_is_a_plot(&dir.join(format!("r/plots/{plot}.png")));
+    }
+}
+
+#[test]
+fn sweep_writes_rows_skips_them_on_a_rerun_and_plots_a_map() {
+    let dir = scratch("sweep");
+    let args = [
+        "sweep",
+        "--param",
+        "beta=0.5pi..1.5pi:3",
+        "--param",
+        "A_h=0..pi/60:2",
+        "--cycles",
+        "2",
+        "--out",
+        "s",
+    ];
+    let out = wormesh(&dir, &args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let csv = std::fs::read_to_string(dir.join("s/sweep.csv")).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines.len(), 1 + 6, "{csv}");
+    assert!(lines[0].starts_with("index,beta,A_h,v_x_mm_s,v_y_mm_s"));
+    assert!(lines[1..].iter().all(|l| l.ends_with(",ok")));
+    png_is_a_plot(&dir.join("s/map.png"));
+    // beta = pi with A_h > 0 moves only across the chains (C2); beta = 0.5 and 1.5 pi mirror v_y.
+    let rows: Vec<Vec<f64>> = lines[1..]
+        .iter()
+        .map(|l| l.split(',').take(5).map(|v| v.parse().unwrap()).collect())
+        .collect();
+    let at = |b: usize, h: usize| &rows[b * 2 + h];
+    assert!(at(1, 1)[4].abs() < 1e-6 && at(1, 1)[3] < 0.0);
+    assert!((at(0, 1)[4] + at(2, 1)[4]).abs() < 1e-6);
+    let again = wormesh(&dir, &args);
+    assert!(again.status.success());
+    assert!(String::from_utf8_lossy(&again.stderr).contains("6 done before, 0 to run"));
+    assert_eq!(
+        std::fs::read_to_string(dir.join("s/sweep.csv")).unwrap(),
+        csv
+    );
+}
+
+#[test]
+fn sweep_rejects_bad_ranges_and_invalid_points() {
+    let dir = scratch("sweep-errors");
+    let err = failure(&dir, &["sweep", "--param", "beta=0..2pi"]);
+    assert!(err.contains("FROM..TO:STEPS"), "{err}");
+    let err = failure(&dir, &["sweep", "--param", "A_v=0..pi:3"]);
+    assert!(err.contains("A_v") && err.contains("limit"), "{err}");
+}
+
+#[test]
+fn calibrated_model_is_saved_and_used_by_predict() {
+    let dir = scratch("calibrate");
+    let out = wormesh(
+        &dir,
+        &["calibrate", "model", "--cycles", "2", "-o", "m.json"],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("held-out error"), "{text}");
+    let v = json(
+        &dir,
+        &["predict", "--gait", "table3", "--model", "m.json", "--json"],
+    );
+    assert!(v["model"].as_str().unwrap().starts_with("calibrated"));
+    assert!(num(&v, "v_x_mm_s") < 0.0 && num(&v, "v_y_mm_s") > 0.0);
+    // C2 survives calibration: beta = pi gives no motion along the chains.
+    let v = json(
+        &dir,
+        &["predict", "--gait", "table2", "--model", "m.json", "--json"],
+    );
+    assert!(num(&v, "v_y_mm_s").abs() < 1e-9, "{v}");
+    std::fs::write(dir.join("bad.json"), "{\"f1\": [1.0]}").unwrap();
+    let err = failure(
+        &dir,
+        &["predict", "--gait", "table3", "--model", "bad.json"],
+    );
+    assert!(err.contains("bad.json"), "{err}");
+}
+
+#[test]
+fn calibrate_prototype_saves_a_formation_that_loads() {
+    let dir = scratch("prototype");
+    let out = wormesh(
+        &dir,
+        &[
+            "calibrate",
+            "prototype",
+            "--evaluations",
+            "4",
+            "-o",
+            "p.toml",
+        ],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("table4 turning radius") && text.contains("C7 within 25 %"),
+        "{text}"
+    );
+    let v = json(
+        &dir,
+        &[
+            "predict",
+            "--gait",
+            "table3",
+            "--formation",
+            "p.toml",
+            "--json",
+        ],
+    );
+    assert_eq!(v["formation"], "wormesh2-prototype");
+    let v = json(
+        &dir,
+        &[
+            "predict",
+            "--gait",
+            "table3",
+            "--formation",
+            "wormesh2-prototype",
+            "--json",
+        ],
+    );
+    assert!(num(&v, "a_mm") > 150.0);
+}
