@@ -1,6 +1,7 @@
 //! `wormesh`: the command-line program of the wormesh toolkit.
 
 mod commands;
+mod export;
 mod input;
 mod output;
 mod plot;
@@ -37,6 +38,9 @@ enum Command {
     /// Calibrate the kinematic model to the engine, or the engine to the prototype.
     #[command(subcommand)]
     Calibrate(commands::calibrate::CalibrateCommand),
+    /// Export the robot to MuJoCo (MJCF) or URDF.
+    #[command(subcommand)]
+    Export(commands::export::ExportCommand),
 }
 
 fn main() -> ExitCode {
@@ -50,6 +54,7 @@ fn main() -> ExitCode {
         Command::Reproduce(args) => commands::reproduce::run_reproduce(&args),
         Command::Sweep(args) => commands::sweep::run_sweep(&args),
         Command::Calibrate(cmd) => commands::calibrate::run_calibrate(&cmd),
+        Command::Export(cmd) => commands::export::run(&cmd),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

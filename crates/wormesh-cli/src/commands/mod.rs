@@ -1,6 +1,7 @@
 //! One module per subcommand.
 
 pub mod calibrate;
+pub mod export;
 pub mod gait;
 pub mod predict;
 pub mod presets;
