@@ -25,6 +25,7 @@
 #![warn(missing_docs)]
 
 pub mod body_model;
+pub mod drive;
 pub mod engine;
 pub mod support;
 pub mod terrain;

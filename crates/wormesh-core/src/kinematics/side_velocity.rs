@@ -165,7 +165,8 @@ mod tests {
             prop_assert_eq!(NoSlip.f1(&chain(a, 0.1, w, PI, 0.5 * PI)), 0.0);
             let plus = NoSlip.f1(&chain(a, 0.1, w, PI + d, 0.5 * PI));
             let minus = NoSlip.f1(&chain(a, 0.1, w, PI - d, 0.5 * PI));
-            prop_assert!((plus + minus).abs() <= 1e-12 * (plus.abs() + 1e-12));
+            // sin(pi + d) and sin(pi - d) round differently for small d: relative 1e-9.
+            prop_assert!((plus + minus).abs() <= 1e-9 * plus.abs() + 1e-18);
         }
 
         #[test]

@@ -1,0 +1,307 @@
+//! The CM nodes of a formation on a simulated CAN bus: a master (the host) broadcasts the
+//! gait, the start and a phase beacon every 100 ms; each frame reaches each node after a
+//! latency unless lost; each node's clock runs at its own rate; each node drives the
+//! motors of its JMs (the JMs that leave it along +X_b and +Y_b) through the DC motor
+//! model.
+
+use super::motor::{DcMotor, MotorParams};
+use std::collections::VecDeque;
+use wormesh_core::{Formation, Gait};
+use wormesh_firmware::can::{CanFrame, Message};
+use wormesh_firmware::wave::wrap;
+use wormesh_firmware::{Node, NodeConfig};
+
+/// Bus and clock settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BusConfig {
+    /// Latency of every frame, s.
+    pub latency: f64,
+    /// Probability that a node misses a frame.
+    pub loss: f64,
+    /// Clock rate error of each node (0.02 = 2 % fast), by node index; missing ones 0.
+    pub drift: Vec<f64>,
+    /// Beacon period of the master, s.
+    pub beacon_period: f64,
+    /// Firmware tick, s (true time).
+    pub tick: f64,
+    /// Seed of the loss process.
+    pub seed: u64,
+}
+
+impl Default for BusConfig {
+    fn default() -> Self {
+        Self {
+            latency: 2e-4,
+            loss: 0.0,
+            drift: Vec::new(),
+            beacon_period: 0.1,
+            tick: 1e-3,
+            seed: 1,
+        }
+    }
+}
+
+/// The mesh's nodes, motors and bus.
+pub struct MeshBus {
+    /// Settings.
+    pub config: BusConfig,
+    /// One node per CM.
+    pub nodes: Vec<Node>,
+    /// Motors per node: [slot][motor].
+    pub motors: Vec<[[DcMotor; 2]; 2]>,
+    queue: VecDeque<(f64, CanFrame)>,
+    time: f64,
+    master_phase: f64,
+    w: f64,
+    seq: u16,
+    next_beacon: f64,
+    next_gait: f64,
+    gait: Vec<Message>,
+    rng: u64,
+    /// Frames sent by the master.
+    pub sent: u64,
+    /// Frames lost (per receiving node).
+    pub lost: u64,
+    silent: bool,
+}
+
+impl MeshBus {
+    /// The nodes of `formation` running `gait` (motor level through its mechanism).
+    pub fn new(formation: &Formation, gait: &Gait, config: BusConfig, motor: MotorParams) -> Self {
+        let mut nodes = Vec::new();
+        for (c, _) in formation.cells().iter().enumerate() {
+            let mut jms = [None, None];
+            let mut n = 0;
+            for (k, jm) in formation.jms().iter().enumerate() {
+                if jm.from == c && n < 2 {
+                    jms[n] = Some(k as u8);
+                    n += 1;
+                }
+            }
+            nodes.push(Node::new(NodeConfig {
+                node: c as u8,
+                jms,
+                ..NodeConfig::default()
+            }));
+        }
+        let motors = vec![[[DcMotor::new(motor); 2]; 2]; nodes.len()];
+        let mut bus = Self {
+            rng: config.seed.max(1),
+            config,
+            nodes,
+            motors,
+            queue: VecDeque::new(),
+            time: 0.0,
+            master_phase: 0.0,
+            w: gait.w,
+            seq: 0,
+            next_beacon: 0.0,
+            next_gait: 0.0,
+            gait: Vec::new(),
+            sent: 0,
+            lost: 0,
+            silent: false,
+        };
+        // The gait (version 1) then the start; the master repeats both every second, so
+        // a node that lost a frame catches up (a running node ignores the repeats).
+        bus.gait.push(Message::GaitGlobal {
+            version: 1,
+            w: gait.w as f32,
+            beta: gait.beta as f32,
+        });
+        for k in 0..formation.jms().len() {
+            let m = gait.motor_wave(k);
+            bus.gait.push(Message::GaitJm {
+                version: 1,
+                jm: k as u8,
+                a_m: m.map(|m| m.a_m as f32).unwrap_or(0.0),
+                delta: m.map(|m| m.delta as f32).unwrap_or(0.0),
+                psi: m.map(|m| m.psi as f32).unwrap_or(0.0),
+            });
+        }
+        bus.gait.push(Message::Start { version: 1 });
+        bus
+    }
+
+    fn send(&mut self, m: Message) {
+        if let Ok(f) = m.encode() {
+            self.queue.push_back((self.time + self.config.latency, f));
+            self.sent += 1;
+        }
+    }
+
+    fn uniform(&mut self) -> f64 {
+        self.rng ^= self.rng << 13;
+        self.rng ^= self.rng >> 7;
+        self.rng ^= self.rng << 17;
+        (self.rng >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// Stops the master from sending (to test the watchdog).
+    pub fn silence(&mut self) {
+        self.silent = true;
+    }
+
+    /// True time, s.
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// The master's wave phase, rad.
+    pub fn master_phase(&self) -> f64 {
+        self.master_phase
+    }
+
+    /// Advances one firmware tick.
+    pub fn step(&mut self) {
+        let dt = self.config.tick;
+        if !self.silent && self.time >= self.next_gait {
+            for m in self.gait.clone() {
+                self.send(m);
+            }
+            self.next_gait += 1.0;
+        }
+        if !self.silent && self.time >= self.next_beacon {
+            self.send(Message::beacon(self.seq, self.master_phase as f32));
+            self.seq = self.seq.wrapping_add(1);
+            self.next_beacon += self.config.beacon_period;
+        }
+        // Deliver what is due, each node losing frames on its own.
+        while let Some(&(due, frame)) = self.queue.front() {
+            if due > self.time {
+                break;
+            }
+            self.queue.pop_front();
+            let Ok(msg) = Message::decode(&frame) else {
+                continue;
+            };
+            for n in 0..self.nodes.len() {
+                if self.uniform() < self.config.loss {
+                    self.lost += 1;
+                    continue;
+                }
+                self.nodes[n].on_message(&msg);
+            }
+        }
+        for n in 0..self.nodes.len() {
+            let drift = self.config.drift.get(n).copied().unwrap_or(0.0);
+            let m = &self.motors[n];
+            let angles = [
+                [m[0][0].angle as f32, m[0][1].angle as f32],
+                [m[1][0].angle as f32, m[1][1].angle as f32],
+            ];
+            let commands = self.nodes[n].tick((dt * (1.0 + drift)) as f32, angles);
+            for (motors, cmds) in self.motors[n].iter_mut().zip(commands) {
+                for (motor, c) in motors.iter_mut().zip(cmds) {
+                    motor.step(c, 0.0, dt);
+                }
+            }
+        }
+        self.time += dt;
+        self.master_phase = wrap((self.master_phase + self.w * dt) as f32) as f64;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use wormesh_firmware::hbridge::Mode;
+    use wormesh_firmware::wave::wrap_diff;
+    use wormesh_firmware::NodeState;
+
+    #[test]
+    fn phases_stay_within_2_degrees_with_2_percent_drift_and_10_percent_loss_for_10_minutes() {
+        let f = Formation::imc();
+        let g = Gait::preset("table3", &f).unwrap();
+        let drift: Vec<f64> = (0..9).map(|k| -0.02 + 0.04 * k as f64 / 8.0).collect();
+        let config = BusConfig {
+            loss: 0.10,
+            drift,
+            ..BusConfig::default()
+        };
+        let mut bus = MeshBus::new(&f, &g, config, MotorParams::default());
+        let mut worst: f32 = 0.0;
+        for k in 0..600_000 {
+            bus.step();
+            // After five seconds of start-up, every node against every other.
+            if k > 5000 && k % 50 == 0 {
+                let phases: Vec<f32> = bus.nodes.iter().map(|n| n.phase()).collect();
+                for a in &phases {
+                    for b in &phases {
+                        worst = worst.max(wrap_diff(a - b).abs());
+                    }
+                }
+            }
+        }
+        assert!(bus.lost > 0);
+        let states: Vec<NodeState> = bus.nodes.iter().map(|n| n.state()).collect();
+        assert!(
+            states.iter().all(|s| *s == NodeState::Running),
+            "{states:?}, worst {}",
+            worst.to_degrees()
+        );
+        eprintln!(
+            "phase spread over 10 min: {:.4} deg, {} frames lost",
+            worst.to_degrees(),
+            bus.lost
+        );
+        assert!(
+            worst.to_degrees() < 2.0,
+            "worst phase spread {:.3} deg",
+            worst.to_degrees()
+        );
+    }
+
+    #[test]
+    fn a_silent_bus_brakes_every_node() {
+        let f = Formation::imc();
+        let g = Gait::preset("fig9a", &f).unwrap();
+        let mut bus = MeshBus::new(&f, &g, BusConfig::default(), MotorParams::default());
+        for _ in 0..2000 {
+            bus.step();
+        }
+        assert!(bus.nodes.iter().all(|n| n.state() == NodeState::Running));
+        bus.silence();
+        for _ in 0..1100 {
+            bus.step();
+        }
+        for n in &mut bus.nodes {
+            assert!(matches!(n.state(), NodeState::Fault(_)));
+            assert!(n
+                .tick(0.001, [[0.0; 2]; 2])
+                .iter()
+                .flatten()
+                .all(|c| c.mode == Mode::Brake));
+        }
+    }
+
+    #[test]
+    fn motors_track_the_gait_through_the_firmware() {
+        let f = Formation::imc();
+        let g = Gait::preset("table3", &f).unwrap();
+        let mut bus = MeshBus::new(&f, &g, BusConfig::default(), MotorParams::default());
+        let mut worst: f64 = 0.0;
+        for k in 0..20_000 {
+            bus.step();
+            if k > 2000 {
+                for (n, node) in bus.nodes.iter().enumerate() {
+                    for (motors, targets) in bus.motors[n].iter().zip(node.targets()) {
+                        for (motor, target) in motors.iter().zip(targets) {
+                            worst = worst.max((motor.angle - target as f64).abs());
+                        }
+                    }
+                }
+            }
+        }
+        eprintln!(
+            "worst joint tracking error {:.3} deg",
+            (worst / 4.8).to_degrees()
+        );
+        // Motor-shaft error; the joint error is 4.8 times smaller.
+        assert!(
+            worst / 4.8 < 1f64.to_radians(),
+            "joint error {:.3} deg",
+            (worst / 4.8).to_degrees()
+        );
+    }
+}
