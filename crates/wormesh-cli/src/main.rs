@@ -41,6 +41,9 @@ enum Command {
     /// Export the robot to MuJoCo (MJCF) or URDF.
     #[command(subcommand)]
     Export(commands::export::ExportCommand),
+    /// Drive the real robot over CAN: send a gait, start, stop, monitor.
+    #[command(subcommand)]
+    Robot(commands::robot::RobotCommand),
 }
 
 fn main() -> ExitCode {
@@ -55,6 +58,7 @@ fn main() -> ExitCode {
         Command::Sweep(args) => commands::sweep::run_sweep(&args),
         Command::Calibrate(cmd) => commands::calibrate::run_calibrate(&cmd),
         Command::Export(cmd) => commands::export::run(&cmd),
+        Command::Robot(cmd) => commands::robot::run(&cmd),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

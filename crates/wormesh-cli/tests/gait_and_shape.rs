@@ -85,3 +85,39 @@ fn gait_targets_writes_joint_and_motor_angles() {
     assert!((first[yaw] - 10.8).abs() < 1e-6, "{}", first[yaw]);
     assert_eq!(text.lines().count(), 17);
 }
+
+#[test]
+fn robot_dry_run_prints_the_gait_frames_and_the_real_bus_needs_the_feature() {
+    let dir = scratch("robot");
+    let out = wormesh(
+        &dir,
+        &[
+            "robot",
+            "send-gait",
+            "--gait",
+            "table2",
+            "--version",
+            "4",
+            "--dry-run",
+        ],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    // The global frame and one per JM (12), candump style, decoded.
+    assert_eq!(text.lines().count(), 13, "{text}");
+    assert!(text.lines().next().unwrap().starts_with("080#04"), "{text}");
+    assert!(text.contains("GaitJm { version: 4, jm: 11"));
+    let out = wormesh(&dir, &["robot", "stop", "--dry-run"]);
+    assert!(String::from_utf8_lossy(&out.stdout).starts_with("010#00"));
+    if !cfg!(feature = "socketcan") {
+        let err = failure(&dir, &["robot", "start", "--interface", "can7"]);
+        assert!(
+            err.contains("can7") && err.contains("--features socketcan"),
+            "{err}"
+        );
+    }
+}

@@ -6,6 +6,7 @@ pub mod gait;
 pub mod predict;
 pub mod presets;
 pub mod reproduce;
+pub mod robot;
 pub mod shape;
 pub mod simulate;
 pub mod sweep;
