@@ -4,22 +4,7 @@ mod common;
 use common::*;
 
 fn png_is_a_plot(path: &std::path::Path) {
-    let png = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    assert_eq!(&png[1..4], b"PNG", "{}", path.display());
-    let width = u32::from_be_bytes([png[16], png[17], png[18], png[19]]);
-    let height = u32::from_be_bytes([png[20], png[21], png[22], png[23]]);
-    assert!(
-        width >= 800 && height >= 600,
-        "{}: {width} x {height}",
-        path.display()
-    );
-    // A blank image of that size compresses to a few kB.
-    assert!(
-        png.len() > 15_000,
-        "{}: {} bytes",
-        path.display(),
-        png.len()
-    );
+    assert_png_plot(path);
 }
 
 #[test]

@@ -31,13 +31,8 @@ fn json_has_predict_keys_and_engine_keys_and_writes_outputs() {
     assert!(num(&v["per_cycle_displacement_mm"], "M22") > 0.0);
     assert!(num(&v, "v_x_mm_s") < 0.0 && num(&v, "v_y_mm_s") > 0.0);
     let out = dir.join("out/simulate/table3");
-    let png = std::fs::read(out.join("paths.png")).unwrap();
-    assert_eq!(&png[1..4], b"PNG");
-    let width = u32::from_be_bytes([png[16], png[17], png[18], png[19]]);
-    let height = u32::from_be_bytes([png[20], png[21], png[22], png[23]]);
-    assert_eq!((width, height), (900, 900));
-    // A blank 900 x 900 image compresses to a few kB; axes, labels and paths do not.
-    assert!(png.len() > 20_000, "{} bytes", png.len());
+    assert_png_plot(&out.join("paths.png"));
+    assert!(out.join("paths.svg").is_file());
     let csv = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
     assert!(csv
         .lines()

@@ -46,3 +46,40 @@ pub fn num(v: &serde_json::Value, key: &str) -> f64 {
         .as_f64()
         .unwrap_or_else(|| panic!("`{key}` is not a number in {v}"))
 }
+
+/// Decodes a PNG and checks that it is a plot: at least 800 x 600 pixels, and not blank
+/// (over 2 % of the pixels differ from the background, and several colours are used).
+pub fn assert_png_plot(path: &std::path::Path) {
+    let file = std::fs::File::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut reader = png::Decoder::new(std::io::BufReader::new(file))
+        .read_info()
+        .expect("a PNG");
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).expect("PNG pixels");
+    assert!(
+        info.width >= 800 && info.height >= 600,
+        "{}: {} x {}",
+        path.display(),
+        info.width,
+        info.height
+    );
+    let channels = info.color_type.samples();
+    let pixels: Vec<&[u8]> = buf[..info.buffer_size()].chunks(channels).collect();
+    let background = pixels[0];
+    let ink = pixels.iter().filter(|p| *p != &background).count();
+    assert!(
+        ink * 50 > pixels.len(),
+        "{}: only {ink} of {} pixels drawn",
+        path.display(),
+        pixels.len()
+    );
+    let mut colours: Vec<&[u8]> = pixels.clone();
+    colours.sort_unstable();
+    colours.dedup();
+    assert!(
+        colours.len() > 5,
+        "{}: {} colours",
+        path.display(),
+        colours.len()
+    );
+}
