@@ -4,6 +4,7 @@ use anyhow::{Context, Result};
 use std::path::Path;
 use wormesh_core::gait::{inherit, presets};
 use wormesh_core::{Formation, Gait, GaitSpec};
+use wormesh_sim::TerrainSpec;
 
 /// Common options of every command that takes a gait.
 #[derive(Debug, clap::Args)]
@@ -64,6 +65,18 @@ pub fn load_formation(path: Option<&str>) -> Result<Formation> {
             let text = std::fs::read_to_string(p)
                 .with_context(|| format!("reading formation file {p}"))?;
             Formation::from_toml(&text).with_context(|| format!("formation file {p}"))
+        }
+    }
+}
+
+/// The terrain spec of a TOML file, or the default flat ground.
+pub fn load_terrain(path: Option<&str>) -> Result<TerrainSpec> {
+    match path {
+        None => Ok(TerrainSpec::default()),
+        Some(p) => {
+            let text =
+                std::fs::read_to_string(p).with_context(|| format!("reading terrain file {p}"))?;
+            TerrainSpec::from_toml(&text).with_context(|| format!("terrain file {p}"))
         }
     }
 }

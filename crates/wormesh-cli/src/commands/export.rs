@@ -4,7 +4,6 @@ use crate::export::{mjcf, urdf};
 use crate::input::{load_formation, GaitArgs};
 use anyhow::{Context, Result};
 use std::path::PathBuf;
-use wormesh_sim::TerrainSpec;
 
 /// The `export` subcommands.
 #[derive(Debug, clap::Subcommand)]
@@ -74,12 +73,7 @@ pub fn run(cmd: &ExportCommand) -> Result<()> {
                 Some((f, _)) => f.clone(),
                 None => load_formation(a.formation.as_deref())?,
             };
-            let terrain = match &a.terrain {
-                None => TerrainSpec::default(),
-                Some(p) => TerrainSpec::from_toml(
-                    &std::fs::read_to_string(p).with_context(|| format!("reading {p}"))?,
-                )?,
-            };
+            let terrain = crate::input::load_terrain(a.terrain.as_deref())?;
             let mu = terrain.build()?.friction(0.0, 0.0);
             let xml = mjcf::mjcf(&formation, gait.as_ref().map(|g| &g.1), mu);
             write(&a.output, &xml)?;

@@ -12,7 +12,7 @@ use std::path::PathBuf;
 use wormesh_core::gait::{presets, JointTargets};
 use wormesh_core::kinematics::NoSlip;
 use wormesh_core::{Formation, Gait};
-use wormesh_sim::{BodyModel, Mode, TerrainSpec};
+use wormesh_sim::{BodyModel, Mode};
 
 /// Options of `wormesh reproduce`.
 #[derive(Debug, clap::Args)]
@@ -85,15 +85,7 @@ pub fn run_reproduce(args: &Args) -> Result<()> {
         ]),
         other => sources.push(Source::parse(other)?),
     }
-    let terrain = match &args.terrain {
-        None => TerrainSpec::default(),
-        Some(p) => {
-            let text =
-                std::fs::read_to_string(p).with_context(|| format!("reading terrain file {p}"))?;
-            TerrainSpec::from_toml(&text).with_context(|| format!("terrain file {p}"))?
-        }
-    }
-    .build()?;
+    let terrain = crate::input::load_terrain(args.terrain.as_deref())?.build()?;
     let plots_dir = args.out.join("plots");
     std::fs::create_dir_all(&plots_dir)
         .with_context(|| format!("creating {}", plots_dir.display()))?;
@@ -403,12 +395,7 @@ fn chain_pose_plots(
     dir: &std::path::Path,
 ) -> Result<Vec<(&'static str, String)>> {
     let model = BodyModel::build(formation, gait, 64, 20);
-    let centre = (0..formation.cells().len())
-        .min_by(|&a, &b| {
-            let (p, q) = (formation.flat_position(a), formation.flat_position(b));
-            p[0].hypot(p[1]).total_cmp(&q[0].hypot(q[1]))
-        })
-        .unwrap_or(0);
+    let centre = formation.centre_cell();
     let chain = formation
         .chains_along(gait.active)
         .find(|c| c.cells.contains(&centre))

@@ -11,7 +11,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 use wormesh_core::analysis::summarize;
-use wormesh_sim::{BodyModel, Mode, SimConfig, Simulation, TerrainSpec};
+use wormesh_sim::{BodyModel, Mode, SimConfig, Simulation};
 
 /// Options of `wormesh simulate`.
 #[derive(Debug, clap::Args)]
@@ -59,14 +59,7 @@ pub fn run(args: &Args) -> Result<()> {
         other => bail!("`--mode {other}` is unknown: allowed `quasi-static` or `inertial`"),
     };
     let (formation, gait) = args.gait.load()?;
-    let terrain_spec = match &args.terrain {
-        None => TerrainSpec::default(),
-        Some(p) => {
-            let text =
-                std::fs::read_to_string(p).with_context(|| format!("reading terrain file {p}"))?;
-            TerrainSpec::from_toml(&text).with_context(|| format!("terrain file {p}"))?
-        }
-    };
+    let terrain_spec = crate::input::load_terrain(args.terrain.as_deref())?;
     let terrain = terrain_spec.build()?;
     let config = SimConfig {
         mode,

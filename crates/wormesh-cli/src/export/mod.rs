@@ -41,35 +41,8 @@ pub(crate) fn scale(v: [f64; 3], k: f64) -> [f64; 3] {
     [v[0] * k, v[1] * k, v[2] * k]
 }
 
-/// The spanning tree of the mesh from the CM nearest the centre: (jm, parent, child) in
-/// breadth-first order, and the JMs that close loops.
+/// The spanning tree of the mesh: (root, tree edges, loop-closing JMs).
 pub(crate) fn spanning_tree(f: &Formation) -> (usize, Vec<(usize, usize, usize)>, Vec<usize>) {
-    let n = f.cells().len();
-    let root = (0..n)
-        .min_by(|&a, &b| {
-            let (p, q) = (f.flat_position(a), f.flat_position(b));
-            p[0].hypot(p[1]).total_cmp(&q[0].hypot(q[1]))
-        })
-        .unwrap_or(0);
-    let mut seen = vec![false; n];
-    let mut used = vec![false; f.jms().len()];
-    let mut tree = Vec::new();
-    let mut queue = std::collections::VecDeque::from([root]);
-    seen[root] = true;
-    while let Some(c) = queue.pop_front() {
-        for (k, m) in f.jms().iter().enumerate() {
-            if m.from != c && m.to != c {
-                continue;
-            }
-            let other = if m.from == c { m.to } else { m.from };
-            if !seen[other] {
-                seen[other] = true;
-                used[k] = true;
-                tree.push((k, c, other));
-                queue.push_back(other);
-            }
-        }
-    }
-    let loops = (0..f.jms().len()).filter(|&k| !used[k]).collect();
-    (root, tree, loops)
+    let t = f.spanning_tree();
+    (t.root, t.edges, t.loops)
 }

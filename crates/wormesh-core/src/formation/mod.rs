@@ -35,6 +35,17 @@ impl Cell {
     }
 }
 
+/// A spanning tree of the mesh ([`Formation::spanning_tree`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpanningTree {
+    /// The root CM.
+    pub root: usize,
+    /// Tree edges (jm, parent cell, child cell), breadth-first.
+    pub edges: Vec<(usize, usize, usize)>,
+    /// JMs off the tree: each closes one loop.
+    pub loops: Vec<usize>,
+}
+
 /// A validated formation: CMs, JMs, chains and the morphology (SI).
 #[derive(Debug, Clone)]
 pub struct Formation {
@@ -165,6 +176,47 @@ impl Formation {
             mass += mj;
         }
         [sum[0] / mass, sum[1] / mass]
+    }
+
+    /// The CM nearest the flat mesh's centre of mass (the root of the spanning tree).
+    pub fn centre_cell(&self) -> usize {
+        (0..self.cells.len())
+            .min_by(|&a, &b| {
+                let (p, q) = (self.flat_position(a), self.flat_position(b));
+                p[0].hypot(p[1]).total_cmp(&q[0].hypot(q[1]))
+            })
+            .unwrap_or(0)
+    }
+
+    /// A breadth-first spanning tree of the mesh from [`Formation::centre_cell`]: the tree
+    /// edges as (jm, parent cell, child cell) in breadth-first order, and the JMs off the
+    /// tree, each closing one loop.
+    pub fn spanning_tree(&self) -> SpanningTree {
+        let root = self.centre_cell();
+        let mut adjacency = vec![Vec::new(); self.cells.len()];
+        for (k, m) in self.jms.iter().enumerate() {
+            adjacency[m.from].push(k);
+            adjacency[m.to].push(k);
+        }
+        let mut seen = vec![false; self.cells.len()];
+        let mut used = vec![false; self.jms.len()];
+        let mut edges = Vec::new();
+        let mut queue = std::collections::VecDeque::from([root]);
+        seen[root] = true;
+        while let Some(c) = queue.pop_front() {
+            for &k in &adjacency[c] {
+                let m = &self.jms[k];
+                let other = if m.from == c { m.to } else { m.from };
+                if !seen[other] {
+                    seen[other] = true;
+                    used[k] = true;
+                    edges.push((k, c, other));
+                    queue.push_back(other);
+                }
+            }
+        }
+        let loops = (0..self.jms.len()).filter(|&k| !used[k]).collect();
+        SpanningTree { root, edges, loops }
     }
 
     /// Total mass, kg.

@@ -4,7 +4,6 @@ use super::joint_module::{hinge_axes, transforms, JmAngles};
 use crate::formation::Formation;
 use crate::gait::{Gait, JointTargets};
 use nalgebra::{DMatrix, DVector, Isometry3, Vector3};
-use std::collections::VecDeque;
 
 /// Which free angle an unknown is.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -79,35 +78,8 @@ impl<'a> ShapeSolver<'a> {
     /// A solver for `gait` on `formation`, starting from the flat pose.
     pub fn new(formation: &'a Formation, gait: &'a Gait) -> Self {
         let cells = formation.cells();
-        let root = (0..cells.len())
-            .min_by(|&p, &q| {
-                let (a, b) = (formation.flat_position(p), formation.flat_position(q));
-                a[0].hypot(a[1]).total_cmp(&b[0].hypot(b[1]))
-            })
-            .unwrap_or(0);
-        let mut adjacency = vec![Vec::new(); cells.len()];
-        for (k, m) in formation.jms().iter().enumerate() {
-            adjacency[m.from].push(k);
-            adjacency[m.to].push(k);
-        }
-        let mut seen = vec![false; cells.len()];
-        let mut used = vec![false; formation.jms().len()];
-        let mut tree = Vec::new();
-        let mut queue = VecDeque::from([root]);
-        seen[root] = true;
-        while let Some(c) = queue.pop_front() {
-            for &k in &adjacency[c] {
-                let m = &formation.jms()[k];
-                let other = if m.from == c { m.to } else { m.from };
-                if !seen[other] {
-                    seen[other] = true;
-                    used[k] = true;
-                    tree.push((k, c, other));
-                    queue.push_back(other);
-                }
-            }
-        }
-        let loops: Vec<usize> = (0..formation.jms().len()).filter(|&k| !used[k]).collect();
+        let spanning = formation.spanning_tree();
+        let (tree, loops) = (spanning.edges, spanning.loops);
         // The tree edge above each CM, with +1 when the tree runs along the JM (from -> to).
         let mut parent_edge: Vec<Option<(usize, usize, f64)>> = vec![None; cells.len()];
         for &(k, parent, child) in &tree {

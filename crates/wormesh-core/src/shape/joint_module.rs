@@ -40,23 +40,26 @@ pub fn local_frame(direction: Direction) -> UnitQuaternion<f64> {
     }
 }
 
+/// A translation by `d` along the local x axis.
+fn tr(d: f64) -> Isometry3<f64> {
+    Isometry3::from_parts(Translation3::new(d, 0.0, 0.0), UnitQuaternion::identity())
+}
+
+/// A rotation by `a` about `axis`.
+fn rot(axis: &nalgebra::Unit<Vector3<f64>>, a: f64) -> Isometry3<f64> {
+    Isometry3::from_parts(
+        Translation3::identity(),
+        UnitQuaternion::from_axis_angle(axis, a),
+    )
+}
+
 /// The transforms of a JM: CM B in CM A's frame, and the JM link's midpoint in A's frame.
 pub fn transforms(
     m: &Morphology,
     direction: Direction,
     q: &JmAngles,
 ) -> (Isometry3<f64>, Isometry3<f64>) {
-    let x = Vector3::x_axis();
-    let y = Vector3::y_axis();
-    let z = Vector3::z_axis();
-    let tr =
-        |d: f64| Isometry3::from_parts(Translation3::new(d, 0.0, 0.0), UnitQuaternion::identity());
-    let rot = |axis, a: f64| {
-        Isometry3::from_parts(
-            Translation3::identity(),
-            UnitQuaternion::from_axis_angle(axis, a),
-        )
-    };
+    let (x, y, z) = (Vector3::x_axis(), Vector3::y_axis(), Vector3::z_axis());
     let half_cm = 0.5 * m.cm_size;
     let half_link = 0.5 * m.jm_length;
     let first =
@@ -77,17 +80,7 @@ pub fn hinge_axes(
     q: &JmAngles,
     from: &Isometry3<f64>,
 ) -> [(Vector3<f64>, Vector3<f64>); 4] {
-    let x = Vector3::x_axis();
-    let y = Vector3::y_axis();
-    let z = Vector3::z_axis();
-    let tr =
-        |d: f64| Isometry3::from_parts(Translation3::new(d, 0.0, 0.0), UnitQuaternion::identity());
-    let rot = |axis, a: f64| {
-        Isometry3::from_parts(
-            Translation3::identity(),
-            UnitQuaternion::from_axis_angle(axis, a),
-        )
-    };
+    let (x, y, z) = (Vector3::x_axis(), Vector3::y_axis(), Vector3::z_axis());
     let c = Isometry3::from_parts(Translation3::identity(), local_frame(direction));
     let f1 = from * c * tr(0.5 * m.cm_size);
     let f2 = f1 * rot(&x, q.roll_1);
