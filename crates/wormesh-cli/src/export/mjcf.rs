@@ -145,7 +145,7 @@ pub fn mjcf(f: &Formation, gait: Option<&Gait>, mu: f64) -> String {
     };
     // Recursive body writer.
     fn cm_body(out: &mut String, cx: &Ctx, c: usize, pos: [f64; 3], depth: usize, root: bool) {
-        let (f, children, loop_at, jm_box) = (cx.f, cx.children, cx.loop_at, cx.jm_box);
+        let (f, children, loop_at) = (cx.f, cx.children, cx.loop_at);
         let m = &f.morphology;
         let (hc, l) = (0.5 * m.cm_size, m.jm_length);
         let ind = "  ".repeat(depth);
@@ -165,24 +165,15 @@ pub fn mjcf(f: &Formation, gait: Option<&Gait>, mu: f64) -> String {
             let reversed = jm.from != c;
             let d = scale(along(jm.direction), if reversed { -1.0 } else { 1.0 });
             let (first_end, second_end) = if reversed { (1, 0) } else { (0, 1) };
-            let _ = writeln!(
-                out,
-                r#"{ind}  <body name="{}_{}" pos="{}">"#,
-                jm.name,
-                first_end + 1,
-                v3(scale(d, hc))
-            );
-            for h in end_hinges(f, k, first_end, reversed) {
-                joint_xml(out, f, &h, &format!("{ind}    "));
-            }
-            let _ = writeln!(
-                out,
-                r#"{ind}    <geom name="{}" type="box" pos="{}" size="{}" mass="{}" rgba="0.3 0.7 0.3 1"/>"#,
-                jm.name,
-                v3(scale(d, 0.5 * l)),
-                jm_box(d, 0.5 * l),
-                fmt(m.jm_mass)
-            );
+            let body = format!("{}_{}", jm.name, first_end + 1);
+            let hinges = end_hinges(f, k, first_end, reversed);
+            let link = Link {
+                name: &jm.name,
+                d,
+                half: 0.5 * l,
+                mass: m.jm_mass,
+            };
+            end_body(out, cx, &ind, &body, scale(d, hc), &hinges, &link);
             let _ = writeln!(
                 out,
                 r#"{ind}    <body name="{}_{}" pos="{}">"#,
@@ -211,25 +202,15 @@ pub fn mjcf(f: &Formation, gait: Option<&Gait>, mu: f64) -> String {
             let jm = &f.jms()[k];
             let d = scale(along(jm.direction), if is_b { -1.0 } else { 1.0 });
             let end = if is_b { 1 } else { 0 };
-            let _ = writeln!(
-                out,
-                r#"{ind}  <body name="{}_half{}" pos="{}">"#,
-                jm.name,
-                end + 1,
-                v3(scale(d, hc))
-            );
-            for h in end_hinges(f, k, end, is_b) {
-                joint_xml(out, f, &h, &format!("{ind}    "));
-            }
-            let _ = writeln!(
-                out,
-                r#"{ind}    <geom name="{}_half{}" type="box" pos="{}" size="{}" mass="{}" rgba="0.3 0.7 0.3 1"/>"#,
-                jm.name,
-                end + 1,
-                v3(scale(d, 0.25 * l)),
-                jm_box(d, 0.25 * l),
-                fmt(0.5 * m.jm_mass)
-            );
+            let body = format!("{}_half{}", jm.name, end + 1);
+            let hinges = end_hinges(f, k, end, is_b);
+            let link = Link {
+                name: &body,
+                d,
+                half: 0.25 * l,
+                mass: 0.5 * m.jm_mass,
+            };
+            end_body(out, cx, &ind, &body, scale(d, hc), &hinges, &link);
             let _ = writeln!(out, "{ind}  </body>");
         }
         let _ = writeln!(out, "{ind}</body>");
@@ -281,6 +262,39 @@ pub fn mjcf(f: &Formation, gait: Option<&Gait>, mu: f64) -> String {
     let _ = writeln!(out, "</mujoco>");
     let _ = (hj, jm_box);
     out
+}
+
+/// A JM link's box: along `d`, `half` its half length.
+struct Link<'a> {
+    name: &'a str,
+    d: [f64; 3],
+    half: f64,
+    mass: f64,
+}
+
+/// Opens the body of a JM end at `pos` in its CM: the hinges leaving the CM, and the link
+/// box (or half of it) from the joint outwards. The caller closes the body.
+fn end_body(
+    out: &mut String,
+    cx: &Ctx,
+    ind: &str,
+    body: &str,
+    pos: [f64; 3],
+    hinges: &[Hinge],
+    link: &Link,
+) {
+    let _ = writeln!(out, r#"{ind}  <body name="{body}" pos="{}">"#, v3(pos));
+    for h in hinges {
+        joint_xml(out, cx.f, h, &format!("{ind}    "));
+    }
+    let _ = writeln!(
+        out,
+        r#"{ind}    <geom name="{}" type="box" pos="{}" size="{}" mass="{}" rgba="0.3 0.7 0.3 1"/>"#,
+        link.name,
+        v3(scale(link.d, link.half)),
+        (cx.jm_box)(link.d, link.half),
+        fmt(link.mass)
+    );
 }
 
 /// What the body writer needs of the whole model.

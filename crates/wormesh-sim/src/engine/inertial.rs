@@ -11,7 +11,7 @@
 
 use super::{ContactStats, Engine, SimError};
 use crate::body_model::{BodyModel, Frame};
-use crate::support::{orientation, stand};
+use crate::support::orientation;
 use crate::terrain::Terrain;
 use nalgebra::{Matrix2, Matrix3, Matrix6, Rotation3, UnitQuaternion, Vector3, Vector6};
 use wormesh_core::kinematics::Pose2;
@@ -46,20 +46,7 @@ impl<'a> Inertial<'a> {
 
 impl Engine for Inertial<'_> {
     fn start(&mut self) -> Result<(), SimError> {
-        self.model.eval(0.0, &mut self.frame);
-        let s = stand(
-            self.terrain,
-            self.model.mass,
-            &self.frame.points,
-            0.0,
-            0.0,
-            0.0,
-            None,
-        )
-        .ok_or_else(|| SimError::Unstable {
-            t: 0.0,
-            reason: "no vertical balance at the start".into(),
-        })?;
+        let s = super::initial_stance(self.model, self.terrain)?;
         self.c = Vector3::new(0.0, 0.0, s.z);
         self.q = UnitQuaternion::from_rotation_matrix(&orientation(0.0, s.roll, s.pitch));
         Ok(())

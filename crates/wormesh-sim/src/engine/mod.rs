@@ -137,6 +137,21 @@ impl ContactStats {
     }
 }
 
+/// The stable stance of the body at t = 0 on the ground at the origin, heading 0.
+fn initial_stance(
+    model: &BodyModel,
+    terrain: &dyn Terrain,
+) -> Result<crate::support::Stance, SimError> {
+    let mut frame = Frame::default();
+    model.eval_points(0.0, &mut frame);
+    crate::support::stand(terrain, model.mass, &frame.points, 0.0, 0.0, 0.0, None).ok_or_else(
+        || SimError::Unstable {
+            t: 0.0,
+            reason: "no vertical balance at the start".into(),
+        },
+    )
+}
+
 /// One engine's state advanced step by step.
 trait Engine {
     /// Advances by `dt` from time `t`; returns the pose (ground) at t + dt.

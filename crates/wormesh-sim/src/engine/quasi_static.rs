@@ -4,7 +4,7 @@
 
 use super::{ContactStats, Engine, SimError};
 use crate::body_model::{BodyModel, Frame};
-use crate::support::{drift_velocities, min_dissipation, orientation, stand, stand_with_rates};
+use crate::support::{drift_velocities, min_dissipation, orientation, stand_with_rates};
 use crate::terrain::Terrain;
 use nalgebra::{Rotation3, Vector2, Vector3};
 use wormesh_core::kinematics::{Pose2, Twist};
@@ -45,17 +45,7 @@ impl<'a> QuasiStatic<'a> {
 
 impl Engine for QuasiStatic<'_> {
     fn start(&mut self) -> Result<(), SimError> {
-        self.model.eval_points(0.0, &mut self.frame);
-        let s = stand(
-            self.terrain,
-            self.model.mass,
-            &self.frame.points,
-            0.0,
-            0.0,
-            0.0,
-            None,
-        )
-        .ok_or_else(|| Self::unstable(0.0, "no vertical balance at the start"))?;
+        let s = super::initial_stance(self.model, self.terrain)?;
         self.stance = (s.z, s.roll, s.pitch);
         Ok(())
     }
