@@ -186,3 +186,65 @@ fn calibrate_prototype_saves_a_formation_that_loads() {
     );
     assert!(num(&v, "a_mm") > 150.0);
 }
+
+#[cfg(unix)]
+#[test]
+fn ctrl_c_keeps_finished_sweep_rows_and_a_rerun_skips_them() {
+    use std::process::{Command, Output, Stdio};
+    let dir = scratch("sweep-ctrlc");
+    let args = [
+        "sweep",
+        "--param",
+        "beta=0..2pi:40",
+        "--param",
+        "A_h=0..pi/30:10",
+        "--engine",
+        "shape-inertial",
+        "--cycles",
+        "2",
+        "--out",
+        "s",
+    ];
+    let csv_rows = || {
+        std::fs::read_to_string(dir.join("s/sweep.csv"))
+            .map(|t| t.lines().count().saturating_sub(1))
+            .unwrap_or(0)
+    };
+    // Interrupts once the CSV holds more than `rows` rows (or after 60 s).
+    let interrupted = |rows: usize| -> Output {
+        let child = Command::new(env!("CARGO_BIN_EXE_wormesh"))
+            .args(args)
+            .current_dir(&dir)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let start = std::time::Instant::now();
+        while csv_rows() <= rows && start.elapsed().as_secs() < 60 {
+            std::thread::sleep(std::time::Duration::from_millis(50));
+        }
+        assert!(Command::new("kill")
+            .args(["-INT", &child.id().to_string()])
+            .status()
+            .unwrap()
+            .success());
+        child.wait_with_output().unwrap()
+    };
+    let out = interrupted(2);
+    assert!(
+        !out.status.success(),
+        "the sweep should have been interrupted"
+    );
+    assert!(String::from_utf8_lossy(&out.stderr).contains("interrupted"));
+    let csv = std::fs::read_to_string(dir.join("s/sweep.csv")).unwrap();
+    let rows = csv.lines().count() - 1;
+    assert!(rows > 0 && rows < 400, "{rows} rows");
+    assert!(
+        csv.lines().skip(1).all(|l| l.ends_with(",ok")),
+        "only whole rows"
+    );
+    // The same sweep again starts from the finished rows.
+    let again = interrupted(rows + 1);
+    let text = String::from_utf8_lossy(&again.stderr);
+    assert!(text.contains(&format!("{rows} done before")), "{text}");
+}
