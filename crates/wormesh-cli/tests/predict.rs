@@ -7,15 +7,7 @@ use common::*;
 fn json_has_the_documented_keys() {
     let dir = scratch("keys");
     let v = json(&dir, &["predict", "--gait", "fig9a", "--json"]);
-    for key in [
-        "v_x_mm_s",
-        "v_y_mm_s",
-        "omega_deg_s",
-        "heading_deg_per_cycle",
-        "turning_radius_mm",
-        "cycles",
-        "period_s",
-    ] {
+    for key in MOTION_KEYS {
         assert!(v.get(key).is_some(), "missing {key} in {v}");
     }
     assert!(

@@ -10,20 +10,13 @@ fn json_has_predict_keys_and_engine_keys_and_writes_outputs() {
         &dir,
         &["simulate", "--gait", "table3", "--cycles", "2", "--json"],
     );
-    for key in [
-        "v_x_mm_s",
-        "v_y_mm_s",
-        "omega_deg_s",
-        "heading_deg_per_cycle",
-        "turning_radius_mm",
-        "cycles",
-        "period_s",
+    for key in MOTION_KEYS.iter().copied().chain([
         "engine",
         "sim_s",
         "wall_s",
         "slip",
         "per_cycle_displacement_mm",
-    ] {
+    ]) {
         assert!(v.get(key).is_some(), "missing {key} in {v}");
     }
     assert_eq!(v["engine"], "shape");

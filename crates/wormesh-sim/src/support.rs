@@ -29,30 +29,48 @@ pub struct Stance {
     pub iterations: usize,
 }
 
+/// The factors of R = Rz(theta) Ry(pitch) Rx(roll) and the derivatives of Ry and Rx
+/// (first and second) by their angles.
+struct Factors {
+    rz: Matrix3<f64>,
+    ry: Matrix3<f64>,
+    rx: Matrix3<f64>,
+    drx: Matrix3<f64>,
+    dry: Matrix3<f64>,
+    ddrx: Matrix3<f64>,
+    ddry: Matrix3<f64>,
+}
+
+impl Factors {
+    fn new(theta: f64, roll: f64, pitch: f64) -> Self {
+        let (sr, cr) = roll.sin_cos();
+        let (sp, cp) = pitch.sin_cos();
+        Self {
+            rz: Rotation3::from_axis_angle(&Vector3::z_axis(), theta).into_inner(),
+            ry: Rotation3::from_axis_angle(&Vector3::y_axis(), pitch).into_inner(),
+            rx: Rotation3::from_axis_angle(&Vector3::x_axis(), roll).into_inner(),
+            drx: Matrix3::new(0.0, 0.0, 0.0, 0.0, -sr, -cr, 0.0, cr, -sr),
+            dry: Matrix3::new(-sp, 0.0, cp, 0.0, 0.0, 0.0, -cp, 0.0, -sp),
+            ddrx: Matrix3::new(0.0, 0.0, 0.0, 0.0, -cr, sr, 0.0, -sr, -cr),
+            ddry: Matrix3::new(-cp, 0.0, -sp, 0.0, 0.0, 0.0, sp, 0.0, -cp),
+        }
+    }
+}
+
 /// Derivatives of R = Rz(theta) Ry(pitch) Rx(roll) by roll and by pitch.
 fn orientation_derivatives(theta: f64, roll: f64, pitch: f64) -> (Matrix3<f64>, Matrix3<f64>) {
-    let rz = Rotation3::from_axis_angle(&Vector3::z_axis(), theta).into_inner();
-    let ry = Rotation3::from_axis_angle(&Vector3::y_axis(), pitch).into_inner();
-    let rx = Rotation3::from_axis_angle(&Vector3::x_axis(), roll).into_inner();
-    let (sr, cr) = roll.sin_cos();
-    let (sp, cp) = pitch.sin_cos();
-    let drx = Matrix3::new(0.0, 0.0, 0.0, 0.0, -sr, -cr, 0.0, cr, -sr);
-    let dry = Matrix3::new(-sp, 0.0, cp, 0.0, 0.0, 0.0, -cp, 0.0, -sp);
-    (rz * ry * drx, rz * dry * rx)
+    let f = Factors::new(theta, roll, pitch);
+    (f.rz * f.ry * f.drx, f.rz * f.dry * f.rx)
 }
 
 /// Second derivatives of R: (d2/droll2, d2/droll dpitch, d2/dpitch2).
 fn orientation_second_derivatives(theta: f64, roll: f64, pitch: f64) -> [Matrix3<f64>; 3] {
-    let rz = Rotation3::from_axis_angle(&Vector3::z_axis(), theta).into_inner();
-    let ry = Rotation3::from_axis_angle(&Vector3::y_axis(), pitch).into_inner();
-    let rx = Rotation3::from_axis_angle(&Vector3::x_axis(), roll).into_inner();
-    let (sr, cr) = roll.sin_cos();
-    let (sp, cp) = pitch.sin_cos();
-    let drx = Matrix3::new(0.0, 0.0, 0.0, 0.0, -sr, -cr, 0.0, cr, -sr);
-    let dry = Matrix3::new(-sp, 0.0, cp, 0.0, 0.0, 0.0, -cp, 0.0, -sp);
-    let ddrx = Matrix3::new(0.0, 0.0, 0.0, 0.0, -cr, sr, 0.0, -sr, -cr);
-    let ddry = Matrix3::new(-cp, 0.0, -sp, 0.0, 0.0, 0.0, sp, 0.0, -cp);
-    [rz * ry * ddrx, rz * dry * drx, rz * ddry * rx]
+    let f = Factors::new(theta, roll, pitch);
+    [
+        f.rz * f.ry * f.ddrx,
+        f.rz * f.dry * f.drx,
+        f.rz * f.ddry * f.rx,
+    ]
 }
 
 /// The potential energy of the body's vertical degrees of freedom u = (z, roll, pitch):

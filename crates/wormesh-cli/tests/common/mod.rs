@@ -83,3 +83,14 @@ pub fn assert_png_plot(path: &std::path::Path) {
         colours.len()
     );
 }
+
+/// The keys every `--json` summary of motion has (`predict`, `simulate`).
+pub const MOTION_KEYS: [&str; 7] = [
+    "v_x_mm_s",
+    "v_y_mm_s",
+    "omega_deg_s",
+    "heading_deg_per_cycle",
+    "turning_radius_mm",
+    "cycles",
+    "period_s",
+];
