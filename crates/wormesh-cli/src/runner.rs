@@ -7,6 +7,7 @@ use wormesh_core::formation::ChainEnd;
 use wormesh_core::kinematics::{predict, SideVelocityModel};
 use wormesh_core::trajectory::Trajectory;
 use wormesh_core::{Formation, Gait};
+use wormesh_sim::engine::rapier::{Drive, RapierConfig};
 use wormesh_sim::{BodyModel, Mode, SimConfig, Simulation, Terrain};
 
 /// A source of motion.
@@ -16,6 +17,8 @@ pub enum Source {
     Kinematics,
     /// The shape-driven engine in one of its modes.
     Shape(Mode),
+    /// The joint-level engine (rapier3d) with servos or the firmware drive.
+    Rapier(Drive),
 }
 
 impl Source {
@@ -25,19 +28,42 @@ impl Source {
             Self::Kinematics => "kinematic model",
             Self::Shape(Mode::QuasiStatic) => "shape engine, quasi-static",
             Self::Shape(Mode::Inertial) => "shape engine, inertial",
+            Self::Shape(Mode::Rapier) | Self::Rapier(Drive::Servo) => "rapier engine, servos",
+            Self::Rapier(Drive::Firmware) => "rapier engine, firmware",
         }
     }
 
-    /// Parses `shape` / `shape-inertial` / `kinematics`.
+    /// Parses `shape` / `shape-inertial` / `rapier` / `rapier-firmware` / `kinematics`.
     pub fn parse(s: &str) -> Result<Self> {
         match s {
             "shape" | "shape-quasi-static" => Ok(Self::Shape(Mode::QuasiStatic)),
             "shape-inertial" => Ok(Self::Shape(Mode::Inertial)),
+            "rapier" => Ok(Self::Rapier(Drive::Servo)),
+            "rapier-firmware" => Ok(Self::Rapier(Drive::Firmware)),
             "kinematics" => Ok(Self::Kinematics),
             other => Err(anyhow!(
-                "`--engine {other}` is unknown: allowed `shape` (quasi-static), `shape-inertial` or `kinematics`"
+                "`--engine {other}` is unknown: allowed `shape` (quasi-static), `shape-inertial`, `rapier`, `rapier-firmware` or `kinematics`"
             )),
         }
+    }
+
+    /// The simulation settings of an engine source for `cycles` cycles (None: the
+    /// kinematic model).
+    pub fn config(self, cycles: f64) -> Option<SimConfig> {
+        let (mode, drive) = match self {
+            Self::Kinematics => return None,
+            Self::Shape(mode) => (mode, Drive::Servo),
+            Self::Rapier(drive) => (Mode::Rapier, drive),
+        };
+        Some(SimConfig {
+            mode,
+            cycles,
+            rapier: RapierConfig {
+                drive,
+                ..RapierConfig::default()
+            },
+            ..SimConfig::default()
+        })
     }
 }
 
@@ -109,14 +135,15 @@ pub fn run(
                 trajectory: p.trajectory,
             })
         }
-        Source::Shape(mode) => {
-            let config = SimConfig {
-                mode,
-                cycles,
-                ..SimConfig::default()
+        Source::Shape(_) | Source::Rapier(_) => {
+            let config = source.config(cycles).unwrap_or_default();
+            let body;
+            let mut sim = if config.mode == Mode::Rapier {
+                Simulation::joint_level(formation, gait, terrain, config)?
+            } else {
+                body = BodyModel::build(formation, gait, config.shape_samples, config.harmonics);
+                Simulation::new(formation, gait, terrain, &body, config)?
             };
-            let body = BodyModel::build(formation, gait, config.shape_samples, config.harmonics);
-            let mut sim = Simulation::new(formation, gait, terrain, &body, config)?;
             while !sim.done() {
                 sim.step()?;
             }

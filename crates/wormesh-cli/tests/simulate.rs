@@ -36,6 +36,64 @@ fn json_has_predict_keys_and_engine_keys_and_writes_outputs() {
 }
 
 #[test]
+fn rapier_engine_writes_the_same_outputs_and_its_joint_figures() {
+    let dir = scratch("sim-rapier");
+    let v = json(
+        &dir,
+        &[
+            "simulate", "--gait", "fig9a", "--engine", "rapier", "--cycles", "2", "--json",
+        ],
+    );
+    for key in MOTION_KEYS.iter().copied().chain([
+        "engine",
+        "sim_s",
+        "slip",
+        "per_cycle_displacement_mm",
+        "closure_residual_mm",
+        "joint_tracking_rms_deg",
+        "loop_gap_max_mm",
+    ]) {
+        assert!(v.get(key).is_some(), "missing {key} in {v}");
+    }
+    assert_eq!(v["engine"], "rapier");
+    assert_eq!(v["mode"], "joint-level");
+    assert_eq!(v["drive"], "servo");
+    // Fig. 9a: towards -x and +y (sigma = 0.5 pi, beta = 1.5 pi), as the shape engine.
+    assert!(
+        num(&v, "v_x_mm_s") < 0.0 && num(&v, "v_y_mm_s") > 0.0,
+        "{v}"
+    );
+    assert!(num(&v, "joint_tracking_rms_deg") < 0.5, "{v}");
+    assert!(num(&v, "loop_gap_max_mm") < 1.0, "{v}");
+    let out = dir.join("out/simulate/fig9a");
+    assert_png_plot(&out.join("paths.png"));
+    let csv = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+    // 1/60 s steps: 240 per 4 s cycle.
+    assert_eq!(csv.lines().count(), 1 + 2 * 240 + 1);
+}
+
+#[test]
+fn firmware_drive_moves_table3_within_20_percent_of_the_servos() {
+    let dir = scratch("sim-firmware");
+    let run = |extra: &[&str]| {
+        let mut a = vec![
+            "simulate", "--gait", "table3", "--engine", "rapier", "--cycles", "3", "--json",
+        ];
+        a.extend_from_slice(extra);
+        json(&dir, &a)
+    };
+    let firmware = run(&["--drive", "firmware", "--out", "f"]);
+    // The servos on the joint angles the mechanism makes of the same motor wave.
+    let servo = run(&["--set", "mechanism=ideal", "--out", "s"]);
+    assert_eq!(firmware["drive"], "firmware");
+    let v = |j: &serde_json::Value| [num(j, "v_x_mm_s"), num(j, "v_y_mm_s")];
+    let (f, s) = (v(&firmware), v(&servo));
+    let gap = (f[0] - s[0]).hypot(f[1] - s[1]);
+    assert!(gap < 0.2 * s[0].hypot(s[1]), "{f:?} vs {s:?}");
+    assert!(num(&firmware, "joint_tracking_rms_deg") < 1.0, "{firmware}");
+}
+
+#[test]
 fn two_runs_write_identical_csv() {
     let dir = scratch("sim-determinism");
     for out in ["a", "b"] {
@@ -92,6 +150,39 @@ fn bad_engine_mode_dt_and_terrain_are_errors() {
     );
     let err = failure(&dir, &["simulate", "--gait", "fig9a", "--dt", "2"]);
     assert!(err.contains("dt") && err.contains("0.5000"), "{err}");
+    let err = failure(
+        &dir,
+        &[
+            "simulate", "--gait", "fig9a", "--engine", "rapier", "--mode", "inertial",
+        ],
+    );
+    assert!(
+        err.contains("--mode inertial") && err.contains("--drive"),
+        "{err}"
+    );
+    let err = failure(
+        &dir,
+        &["simulate", "--gait", "fig9a", "--drive", "firmware"],
+    );
+    assert!(err.contains("--engine rapier"), "{err}");
+    let err = failure(&dir, &["simulate", "--gait", "fig9a", "--drive", "warp"]);
+    assert!(err.contains("warp") && err.contains("servo"), "{err}");
+    let err = failure(
+        &dir,
+        &[
+            "simulate",
+            "--gait",
+            "fig9a",
+            "--engine",
+            "rapier",
+            "--substep",
+            "0",
+        ],
+    );
+    assert!(
+        err.contains("substep") && err.contains("[1e-5, 1e-1] s"),
+        "{err}"
+    );
     std::fs::write(dir.join("t.toml"), "friction = nan\n").unwrap();
     let err = failure(
         &dir,

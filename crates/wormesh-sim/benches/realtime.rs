@@ -1,9 +1,11 @@
-//! Real-time factor of the shape-driven engine on the 3x3 composition (fig9a, one
-//! thread): one wave cycle (4 s simulated) per iteration, both modes, and the one-off
-//! body model (mesh shape over a cycle, Fourier fit).
+//! Real-time factor of the engines on the 3x3 composition (fig9a, one thread): one wave
+//! cycle (4 s simulated) per iteration, both shape-engine modes and the joint-level
+//! (rapier) engine with servos and with the firmware drive, and the one-off body model
+//! (mesh shape over a cycle, Fourier fit).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use wormesh_core::{Formation, Gait};
+use wormesh_sim::engine::rapier::{Drive, RapierConfig};
 use wormesh_sim::{BodyModel, Mode, SimConfig, Simulation, TerrainSpec};
 
 fn bench(c: &mut Criterion) {
@@ -35,6 +37,31 @@ fn bench(c: &mut Criterion) {
                 })
             });
         }
+    }
+    let g = Gait::preset("fig9a", &f).expect("preset");
+    for drive in [Drive::Servo, Drive::Firmware] {
+        let config = SimConfig {
+            mode: Mode::Rapier,
+            cycles: 1.0,
+            rapier: RapierConfig {
+                drive,
+                ..RapierConfig::default()
+            },
+            ..SimConfig::default()
+        };
+        c.bench_function(
+            &format!("simulate_one_cycle_fig9a_rapier_{}", drive.name()),
+            |b| {
+                b.iter(|| {
+                    let mut sim = Simulation::joint_level(&f, &g, terrain.as_ref(), config.clone())
+                        .expect("setup");
+                    while !sim.done() {
+                        sim.step().expect("stable");
+                    }
+                    sim.time()
+                })
+            },
+        );
     }
 }
 

@@ -31,5 +31,5 @@ pub mod support;
 pub mod terrain;
 
 pub use body_model::BodyModel;
-pub use engine::{Mode, SimConfig, SimError, Simulation};
+pub use engine::{JointStats, Mode, SimConfig, SimError, Simulation};
 pub use terrain::{Terrain, TerrainSpec};

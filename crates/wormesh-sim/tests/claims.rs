@@ -1,18 +1,13 @@
 //! The paper's claims (DESIGN.md section 5, C1-C5), mirror symmetry, convergence and
 //! determinism of the shape-driven engine on the 3x3 composition with default parameters.
 
-use wormesh_core::analysis::{summarize, MotionSummary};
+mod common;
+
+use common::{displacement, run_config, spec};
+use wormesh_core::analysis::MotionSummary;
 use wormesh_core::trajectory::Trajectory;
 use wormesh_core::{Formation, Gait, GaitSpec};
-use wormesh_sim::{BodyModel, Mode, SimConfig, Simulation, TerrainSpec};
-
-fn spec(preset: &str, sets: &[&str]) -> GaitSpec {
-    let mut s = wormesh_core::gait::presets::spec("gait", preset).unwrap();
-    for a in sets {
-        s.set(a).unwrap();
-    }
-    s
-}
+use wormesh_sim::{Mode, SimConfig, TerrainSpec};
 
 fn run_with(spec: &GaitSpec, cycles: f64, dt_scale: f64) -> (MotionSummary, Trajectory) {
     let g = Gait::resolve(spec, &Formation::imc()).unwrap();
@@ -24,108 +19,38 @@ fn run_with(spec: &GaitSpec, cycles: f64, dt_scale: f64) -> (MotionSummary, Traj
     run_config(spec, config, TerrainSpec::default())
 }
 
-fn run_config(
-    spec: &GaitSpec,
-    config: SimConfig,
-    terrain: TerrainSpec,
-) -> (MotionSummary, Trajectory) {
-    let f = Formation::imc();
-    let g = Gait::resolve(spec, &f).unwrap();
-    let terrain = terrain.build().unwrap();
-    let model = BodyModel::build(&f, &g, 64, 20);
-    let mut sim = Simulation::new(&f, &g, terrain.as_ref(), &model, config).unwrap();
-    while !sim.done() {
-        sim.step().unwrap();
-    }
-    (
-        summarize(&sim.trajectory, g.period(), 1).unwrap(),
-        sim.trajectory,
-    )
-}
-
 fn run(preset: &str, sets: &[&str]) -> MotionSummary {
     run_with(&spec(preset, sets), 3.0, 1.0).0
 }
 
-fn displacement(s: &MotionSummary, body: &str) -> f64 {
-    s.per_cycle_displacement
-        .iter()
-        .find(|(n, _)| n == body)
-        .unwrap()
-        .1
-}
-
 #[test]
 fn c1_pedal_moves_along_the_chains() {
-    let s = run("pedal", &[]);
-    assert!(s.v_y.abs() > 1e-4, "{s:?}");
-    assert!(s.v_x.abs() < 0.05 * s.v_y.abs(), "{s:?}");
+    common::c1_pedal_moves_along_the_chains(&run);
 }
 
 #[test]
 fn c2_beta_pi_moves_across_the_chains() {
-    for name in ["table2", "fig9e"] {
-        let s = run(name, &[]);
-        assert!(s.v_x.abs() > 1e-4, "{name}: {s:?}");
-        assert!(s.v_y.abs() < 0.05 * s.v_x.abs(), "{name}: {s:?}");
-        // sigma = 0.5 pi moves towards x < 0 (the paper's Fig. 9 statement).
-        assert!(s.v_x < 0.0, "{name}");
-    }
+    common::c2_beta_pi_moves_across_the_chains(&run);
 }
 
 #[test]
 fn c3_flipping_sigma_flips_v_x() {
-    for name in ["fig9a", "table3"] {
-        let a = run(name, &[]);
-        let b = run(name, &["sigma=1.5pi"]);
-        assert!(a.v_x * b.v_x < 0.0, "{name}: {} vs {}", a.v_x, b.v_x);
-    }
+    common::c3_flipping_sigma_flips_v_x(&run);
 }
 
 #[test]
 fn c4_omnidirectional_and_more_a_h_turns_transverse() {
-    let a = run("table3", &[]);
-    assert!(a.v_x.abs() > 1e-4 && a.v_y.abs() > 1e-4, "{a:?}");
-    let b = run("table3", &["Delta=0.4pi"]);
-    let from_chains = |s: &MotionSummary| s.v_x.abs().atan2(s.v_y.abs());
-    assert!(
-        from_chains(&b) > from_chains(&a),
-        "{} vs {}",
-        from_chains(&b),
-        from_chains(&a)
-    );
+    common::c4_omnidirectional_and_more_a_h_turns_transverse(&run);
 }
 
 #[test]
 fn c5_unequal_a_h_turns_and_the_larger_side_travels_further() {
-    let s = run("table4", &[]);
-    assert!(s.heading_per_cycle.abs() > 1e-3, "{s:?}");
-    assert!(s.turning_radius.is_some());
-    // Y-chains: first JMs (A_h 0.192 pi) at the M1j ends, second (0.048 pi) at the M3j ends.
-    for j in 1..=3 {
-        let (first, last) = (
-            displacement(&s, &format!("M1{j}")),
-            displacement(&s, &format!("M3{j}")),
-        );
-        assert!(first > last, "column {j}: {first} vs {last}");
-    }
-    // The turning rate grows with the difference.
-    let smaller = run("table4", &["Delta1=0.25pi"]);
-    assert!(smaller.heading_per_cycle.abs() < s.heading_per_cycle.abs());
+    common::c5_unequal_a_h_turns_and_the_larger_side_travels_further(&run);
 }
 
 #[test]
 fn pitch_only_beta_pi_does_not_drift() {
-    let pedal = run("pedal", &[]);
-    let reference = displacement(&pedal, "COM");
-    let s = run("pedal", &["beta=pi"]);
-    let period = Gait::preset("pedal", &Formation::imc()).unwrap().period();
-    for v in [s.v_x, s.v_y] {
-        assert!(
-            (v * period).abs() < 1e-3 * reference,
-            "{v} m/s vs {reference} m per cycle"
-        );
-    }
+    common::pitch_only_beta_pi_does_not_drift(&run, 1e-3);
 }
 
 #[test]

@@ -12,13 +12,15 @@ use std::path::PathBuf;
 use wormesh_core::gait::{presets, JointTargets};
 use wormesh_core::kinematics::NoSlip;
 use wormesh_core::{Formation, Gait};
+use wormesh_sim::engine::rapier::Drive;
 use wormesh_sim::{BodyModel, Mode};
 
 /// Options of `wormesh reproduce`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Engines to run besides the kinematic model: `all` (both shape-engine modes),
-    /// `shape` (quasi-static) or `shape-inertial`.
+    /// Engines to run besides the kinematic model: `all` (both shape-engine modes and
+    /// the rapier engine with servos), `shape` (quasi-static), `shape-inertial`, `rapier`
+    /// or `rapier-firmware`.
     #[arg(long, default_value = "all")]
     pub engine: String,
     /// A formation: `imc` (default), `wormesh2-prototype` or a TOML file.
@@ -82,6 +84,7 @@ pub fn run_reproduce(args: &Args) -> Result<()> {
         "all" => sources.extend([
             Source::Shape(Mode::QuasiStatic),
             Source::Shape(Mode::Inertial),
+            Source::Rapier(Drive::Servo),
         ]),
         other => sources.push(Source::parse(other)?),
     }
@@ -112,7 +115,7 @@ pub fn run_reproduce(args: &Args) -> Result<()> {
         .par_iter()
         .map(|(name, g, s)| {
             let cycles = match s {
-                Source::Shape(Mode::Inertial) => 3.0,
+                Source::Shape(Mode::Inertial) | Source::Rapier(_) => 3.0,
                 _ => 5.0,
             };
             run(&formation, g, terrain.as_ref(), *s, &NoSlip, cycles, 1)

@@ -1,4 +1,5 @@
-//! `wormesh simulate`: the contact simulation of a gait (the shape-driven engine).
+//! `wormesh simulate`: the contact simulation of a gait (the shape-driven engine or the
+//! joint-level rapier engine).
 
 use crate::input::GaitArgs;
 use crate::output::{mm, motion_json, Motion};
@@ -11,6 +12,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 use wormesh_core::analysis::summarize;
+use wormesh_sim::engine::rapier::{Drive, RapierConfig};
 use wormesh_sim::{BodyModel, Mode, SimConfig, Simulation};
 
 /// Options of `wormesh simulate`.
@@ -21,19 +23,32 @@ pub struct Args {
     /// A terrain TOML file [default: flat ground, mu = 0.5].
     #[arg(long, short = 't')]
     pub terrain: Option<String>,
-    /// The engine: `shape` (the shape-driven contact engine).
+    /// The engine: `shape` (the shape-driven contact engine) or `rapier` (joint-level
+    /// rigid-body dynamics).
     #[arg(long, default_value = "shape")]
     pub engine: String,
-    /// `quasi-static` (force balance every step) or `inertial` (Newton-Euler).
-    #[arg(long, default_value = "quasi-static")]
-    pub mode: String,
+    /// Shape engine: `quasi-static` (force balance every step) or `inertial`
+    /// (Newton-Euler) [default: quasi-static].
+    #[arg(long)]
+    pub mode: Option<String>,
+    /// Rapier engine: `servo` (ideal position servos) or `firmware` (the firmware nodes
+    /// on a simulated CAN bus driving DC motors).
+    #[arg(long, default_value = "servo")]
+    pub drive: String,
+    /// Rapier engine: the longest solver substep, s [default: 1/240].
+    #[arg(long)]
+    pub substep: Option<f64>,
+    /// Rapier engine: Gauss-Seidel iterations per substep [default: 8].
+    #[arg(long)]
+    pub iterations: Option<usize>,
     /// Wave cycles to simulate.
     #[arg(long, default_value_t = 5.0)]
     pub cycles: f64,
     /// Cycles left out of the averages at the start.
     #[arg(long, default_value_t = 1)]
     pub skip_cycles: usize,
-    /// Time step, s [default: period/200 quasi-static, 0.5 ms inertial].
+    /// Time step, s [default: period/200 quasi-static, 0.5 ms inertial, 1/60 s rapier
+    /// (1/240 s with the firmware drive)].
     #[arg(long)]
     pub dt: Option<f64>,
     /// Output directory [default: out/simulate/<gait>].
@@ -47,17 +62,35 @@ pub struct Args {
 /// Runs `wormesh simulate`.
 pub fn run(args: &Args) -> Result<()> {
     let wall = Instant::now();
-    if args.engine != "shape" {
+    let drive = match args.drive.as_str() {
+        "servo" => Drive::Servo,
+        "firmware" => Drive::Firmware,
+        other => bail!("`--drive {other}` is unknown: allowed `servo` or `firmware`"),
+    };
+    let mode = match (args.engine.as_str(), args.mode.as_deref()) {
+        ("shape", None | Some("quasi-static")) => Mode::QuasiStatic,
+        ("shape", Some("inertial")) => Mode::Inertial,
+        ("shape", Some(other)) => {
+            bail!("`--mode {other}` is unknown: allowed `quasi-static` or `inertial`")
+        }
+        ("rapier", None) => Mode::Rapier,
+        ("rapier", Some(m)) => bail!(
+            "`--mode {m}` applies to the shape engine only; the rapier engine takes `--drive servo|firmware`"
+        ),
+        (other, _) => bail!("`--engine {other}` is unknown: allowed `shape` or `rapier`"),
+    };
+    if mode != Mode::Rapier && drive != Drive::Servo {
         bail!(
-            "`--engine {}` is not available: allowed `shape` (the rapier engine is not built yet)",
-            args.engine
+            "`--drive {}` needs `--engine rapier` (the shape engine prescribes the shape)",
+            args.drive
         );
     }
-    let mode = match args.mode.as_str() {
-        "quasi-static" => Mode::QuasiStatic,
-        "inertial" => Mode::Inertial,
-        other => bail!("`--mode {other}` is unknown: allowed `quasi-static` or `inertial`"),
-    };
+    if mode != Mode::Rapier && (args.substep.is_some() || args.iterations.is_some()) {
+        bail!(
+            "`--substep` and `--iterations` set the rapier engine's solver: add `--engine rapier`"
+        );
+    }
+    let defaults = RapierConfig::default();
     let (formation, gait) = args.gait.load()?;
     let terrain_spec = crate::input::load_terrain(args.terrain.as_deref())?;
     let terrain = terrain_spec.build()?;
@@ -65,10 +98,20 @@ pub fn run(args: &Args) -> Result<()> {
         mode,
         cycles: args.cycles,
         dt: args.dt,
+        rapier: RapierConfig {
+            drive,
+            substep: args.substep.unwrap_or(defaults.substep),
+            iterations: args.iterations.unwrap_or(defaults.iterations),
+            ..defaults
+        },
         ..SimConfig::default()
     };
-    let model = BodyModel::build(&formation, &gait, config.shape_samples, config.harmonics);
-    let mut sim = Simulation::new(&formation, &gait, terrain.as_ref(), &model, config)?;
+    let model = (mode != Mode::Rapier)
+        .then(|| BodyModel::build(&formation, &gait, config.shape_samples, config.harmonics));
+    let mut sim = match &model {
+        Some(model) => Simulation::new(&formation, &gait, terrain.as_ref(), model, config)?,
+        None => Simulation::joint_level(&formation, &gait, terrain.as_ref(), config)?,
+    };
     let out = args
         .out
         .clone()
@@ -153,6 +196,7 @@ pub fn run(args: &Args) -> Result<()> {
         .map(|(n, d)| (n.clone(), json!(mm(*d))))
         .collect();
     let st = &sim.stats;
+    let joints = sim.joints();
     // Mean per-cycle travel of the active chains' first and last end CMs (Fig. 7 P_odd, P_even).
     let grounding = formation.grounding(gait.active);
     let end_mean = |end: wormesh_core::formation::ChainEnd| {
@@ -188,7 +232,17 @@ pub fn run(args: &Args) -> Result<()> {
         "normal_force_range_n": [st.normal_range.0, st.normal_range.1],
         "max_sinkage_mm": mm(st.max_depth),
         "loaded_contacts_range": [st.contacts_range.0, st.contacts_range.1],
-        "closure_residual_mm": mm(model.closure_residual),
+        // Shape engine: the solved shapes' loop closure; rapier: the welds' largest gap.
+        "closure_residual_mm": mm(model
+            .as_ref()
+            .map(|m| m.closure_residual)
+            .or(joints.as_ref().map(|j| j.loop_gap_max))
+            .unwrap_or(0.0)),
+        "drive": (mode == Mode::Rapier).then(|| drive.name()),
+        "joint_tracking_rms_deg": joints.as_ref().map(|j| j.tracking_rms.to_degrees()),
+        "joint_tracking_max_deg": joints.as_ref().map(|j| j.tracking_max.to_degrees()),
+        "loop_gap_rms_mm": joints.as_ref().map(|j| mm(j.loop_gap_rms)),
+        "loop_gap_max_mm": joints.as_ref().map(|j| mm(j.loop_gap_max)),
         "interrupted": interrupted,
         "trajectory_csv": csv_path.display().to_string(),
     });
@@ -205,8 +259,11 @@ pub fn run(args: &Args) -> Result<()> {
         "{} on {}: CM paths, {} engine ({})",
         gait.name,
         formation.name,
-        "shape",
-        mode.name()
+        args.engine,
+        match mode {
+            Mode::Rapier => drive.name(),
+            m => m.name(),
+        }
     );
     let bodies: Vec<&str> = ["M11", "M13", "M31", "M33", "M22"]
         .into_iter()
@@ -220,12 +277,15 @@ pub fn run(args: &Args) -> Result<()> {
         println!("{}", serde_json::to_string(&value)?);
     } else {
         println!(
-            "wormesh simulate: {} on {} ({}), {} engine, {} mode",
+            "wormesh simulate: {} on {} ({}), {} engine, {}",
             gait.name,
             formation.name,
             gait.description,
             args.engine,
-            mode.name()
+            match mode {
+                Mode::Rapier => format!("{} drive", drive.name()),
+                m => format!("{} mode", m.name()),
+            }
         );
         println!(
             "  {:.1} s simulated ({:.2} cycles, dt {:.4} s) in {:.2} s wall: {:.0}x real time",
@@ -264,6 +324,15 @@ pub fn run(args: &Args) -> Result<()> {
             "  contacts: {}-{} loaded, normal force {:.3}-{:.2} N, sinkage up to {:.3} mm, slip {} of body speed",
             st.contacts_range.0, st.contacts_range.1, st.normal_range.0, st.normal_range.1, mm(st.max_depth), st.slip_ratio().map(|s| format!("{s:.3}")).unwrap_or_else(|| "- (no motion)".into())
         );
+        if let Some(j) = &joints {
+            println!(
+                "  joints: tracking {:.3} deg RMS ({:.3} max) after the first cycle; loop welds gap {:.3} mm RMS ({:.3} max)",
+                j.tracking_rms.to_degrees(),
+                j.tracking_max.to_degrees(),
+                mm(j.loop_gap_rms),
+                mm(j.loop_gap_max)
+            );
+        }
         if interrupted {
             println!("  interrupted: the summary covers the finished cycles");
         }

@@ -34,7 +34,8 @@ pub struct Args {
     /// A formation: `imc` (default), `wormesh2-prototype` or a TOML file.
     #[arg(long, short = 'f')]
     pub formation: Option<String>,
-    /// `shape` (quasi-static), `shape-inertial` or `kinematics`.
+    /// `shape` (quasi-static), `shape-inertial`, `rapier`, `rapier-firmware` or
+    /// `kinematics`.
     #[arg(long, default_value = "shape")]
     pub engine: String,
     /// Wave cycles per gait (the first left out of the averages when there are more).

@@ -7,7 +7,7 @@
 //! `yaw_hold_stiffness` (0.5 N m/rad, DESIGN.md section 1), kv = 0.05; roll hinges
 //! passive springs of `roll_stiffness`. Robot geoms collide with the ground only.
 
-use super::{along, fmt, scale, side, spanning_tree, v3};
+use super::{along, fmt, scale, spanning_tree, v3};
 use std::fmt::Write as _;
 use wormesh_core::formation::Formation;
 use wormesh_core::gait::{Gait, JointTargets};
@@ -17,45 +17,12 @@ pub const SERVO_KP: f64 = 30.0;
 /// Servo damping of the driven joints, N m s/rad.
 pub const SERVO_KV: f64 = 1.0;
 
-/// One hinge of a JM end: name, axis in the body frame.
-struct Hinge {
-    name: String,
-    axis: [f64; 3],
-    kind: Kind,
-}
-
-#[derive(Clone, Copy, PartialEq)]
-enum Kind {
-    Roll,
-    Yaw,
-    Pitch,
-}
+use wormesh_core::formation::{EndHinge as Hinge, HingeKind as Kind};
 
 /// The hinges at one end of JM `k`, in the order they act leaving the CM: roll, yaw,
 /// pitch; `reversed` when the chain runs from the JM's CM B towards A.
 fn end_hinges(f: &Formation, k: usize, end: usize, reversed: bool) -> Vec<Hinge> {
-    let jm = &f.jms()[k];
-    let names = jm.joint_names();
-    let (d, y) = (along(jm.direction), side(jm.direction));
-    let s = if reversed { -1.0 } else { 1.0 };
-    // Forward: roll about d, yaw about -z, pitch about -y (positive pitch raises B);
-    // reversed: the inverse rotations, axes negated.
-    let roll = Hinge {
-        name: names[4 + end].clone(),
-        axis: scale(d, s),
-        kind: Kind::Roll,
-    };
-    let yaw = Hinge {
-        name: names[2 + end].clone(),
-        axis: [0.0, 0.0, -s],
-        kind: Kind::Yaw,
-    };
-    let pitch = Hinge {
-        name: names[end].clone(),
-        axis: scale(y, -s),
-        kind: Kind::Pitch,
-    };
-    vec![roll, yaw, pitch]
+    f.jms()[k].end_hinges(end, reversed).to_vec()
 }
 
 /// One hinge: passive spring for rolls, servo-driven (range from the formation) else.

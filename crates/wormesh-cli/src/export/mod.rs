@@ -23,18 +23,12 @@ pub(crate) fn fmt(x: f64) -> String {
 
 /// Unit vector along a JM's direction in the body frame.
 pub(crate) fn along(d: Direction) -> [f64; 3] {
-    match d {
-        Direction::X => [1.0, 0.0, 0.0],
-        Direction::Y => [0.0, 1.0, 0.0],
-    }
+    d.unit()
 }
 
 /// z x d: the JM's local y axis.
 pub(crate) fn side(d: Direction) -> [f64; 3] {
-    match d {
-        Direction::X => [0.0, 1.0, 0.0],
-        Direction::Y => [-1.0, 0.0, 0.0],
-    }
+    d.side()
 }
 
 pub(crate) fn scale(v: [f64; 3], k: f64) -> [f64; 3] {

@@ -21,6 +21,23 @@ impl Direction {
         }
     }
 
+    /// The unit vector along this direction in the body frame.
+    pub fn unit(self) -> [f64; 3] {
+        match self {
+            Self::X => [1.0, 0.0, 0.0],
+            Self::Y => [0.0, 1.0, 0.0],
+        }
+    }
+
+    /// z x [`Self::unit`]: the in-plane unit vector a quarter turn counter-clockwise
+    /// (a JM's local y axis).
+    pub fn side(self) -> [f64; 3] {
+        match self {
+            Self::X => [0.0, 1.0, 0.0],
+            Self::Y => [-1.0, 0.0, 0.0],
+        }
+    }
+
     /// `x` or `y`, as in `Mjx`, `PX`.
     pub fn letter(self) -> char {
         match self {
@@ -28,6 +45,31 @@ impl Direction {
             Self::Y => 'y',
         }
     }
+}
+
+/// What a JM hinge is (DESIGN.md section 1).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum HingeKind {
+    /// The passive spring-loaded roll hinge next to a CM (T_1, T_2).
+    Roll,
+    /// The yaw axis of a universal joint.
+    Yaw,
+    /// The pitch axis of a universal joint.
+    Pitch,
+}
+
+/// One hinge of a JM end, as the joint-level models (the rapier engine, the MJCF export)
+/// build it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EndHinge {
+    /// Joint name (Table 1: `PY_k1`, `YY_k1`, `RY_k1`, ...).
+    pub name: String,
+    /// Roll, yaw or pitch.
+    pub kind: HingeKind,
+    /// Axis in the body frame of the flat mesh; a positive angle follows the gait's sign
+    /// convention (positive pitch raises the higher-index CM, positive yaw turns towards
+    /// gait +x).
+    pub axis: [f64; 3],
 }
 
 /// A joint module between two neighbouring CMs.
@@ -62,6 +104,35 @@ impl JointModule {
             format!("Y{d}_{k}2"),
             format!("R{d}_{k}1"),
             format!("R{d}_{k}2"),
+        ]
+    }
+}
+
+impl JointModule {
+    /// The hinges at end `end` (0: universal joint k1 at CM A, 1: k2 at CM B) in the order
+    /// they act leaving the CM: roll, yaw, pitch. `reversed` when leaving towards CM A (the
+    /// end at CM B, or a chain built from B): the inverse rotations, axes negated. Both
+    /// universal joints of a JM then take the same pitch and yaw (they turn the same way).
+    pub fn end_hinges(&self, end: usize, reversed: bool) -> [EndHinge; 3] {
+        let names = self.joint_names();
+        let s = if reversed { -1.0 } else { 1.0 };
+        let (d, y) = (self.direction.unit(), self.direction.side());
+        [
+            EndHinge {
+                name: names[4 + end].clone(),
+                kind: HingeKind::Roll,
+                axis: [d[0] * s, d[1] * s, d[2] * s],
+            },
+            EndHinge {
+                name: names[2 + end].clone(),
+                kind: HingeKind::Yaw,
+                axis: [0.0, 0.0, -s],
+            },
+            EndHinge {
+                name: names[end].clone(),
+                kind: HingeKind::Pitch,
+                axis: [-y[0] * s, -y[1] * s, -y[2] * s],
+            },
         ]
     }
 }

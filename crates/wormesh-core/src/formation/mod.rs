@@ -8,7 +8,7 @@ mod chains;
 mod grounding;
 mod spec;
 
-pub use chains::{Chain, Direction, JointModule};
+pub use chains::{Chain, Direction, EndHinge, HingeKind, JointModule};
 pub use grounding::{ChainEnd, GroundPoint, GroundingPoints};
 pub use spec::*;
 

@@ -49,6 +49,9 @@ pub struct MeshBus {
     pub nodes: Vec<Node>,
     /// Motors per node: [slot][motor].
     pub motors: Vec<[[DcMotor; 2]; 2]>,
+    /// Load torque on each motor, joint side (as [`DcMotor::step`] takes it), N m:
+    /// [node][slot][motor]; zero unless a body model sets it.
+    pub loads: Vec<[[f64; 2]; 2]>,
     queue: VecDeque<(f64, CanFrame)>,
     time: f64,
     master_phase: f64,
@@ -85,11 +88,13 @@ impl MeshBus {
             }));
         }
         let motors = vec![[[DcMotor::new(motor); 2]; 2]; nodes.len()];
+        let loads = vec![[[0.0; 2]; 2]; nodes.len()];
         let mut bus = Self {
             rng: config.seed.max(1),
             config,
             nodes,
             motors,
+            loads,
             queue: VecDeque::new(),
             time: 0.0,
             master_phase: 0.0,
@@ -142,6 +147,14 @@ impl MeshBus {
         self.silent = true;
     }
 
+    /// The (node, slot) driving JM `jm`, if any node drives it.
+    pub fn slot_of(&self, jm: usize) -> Option<(usize, usize)> {
+        self.nodes.iter().enumerate().find_map(|(n, node)| {
+            let s = node.config.jms.iter().position(|j| *j == Some(jm as u8))?;
+            Some((n, s))
+        })
+    }
+
     /// True time, s.
     pub fn time(&self) -> f64 {
         self.time
@@ -191,9 +204,9 @@ impl MeshBus {
                 [m[1][0].angle as f32, m[1][1].angle as f32],
             ];
             let commands = self.nodes[n].tick((dt * (1.0 + drift)) as f32, angles);
-            for (motors, cmds) in self.motors[n].iter_mut().zip(commands) {
-                for (motor, c) in motors.iter_mut().zip(cmds) {
-                    motor.step(c, 0.0, dt);
+            for (s, cmds) in commands.iter().enumerate() {
+                for (m, c) in cmds.iter().enumerate() {
+                    self.motors[n][s][m].step(*c, self.loads[n][s][m], dt);
                 }
             }
         }

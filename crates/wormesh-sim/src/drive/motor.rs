@@ -11,9 +11,10 @@ pub struct MotorParams {
     pub voltage: f64,
     /// Winding resistance, ohm.
     pub resistance: f64,
-    /// Torque constant (= back-EMF constant), N m/A.
+    /// Torque constant (= back-EMF constant) at the output shaft of the gear motor (the
+    /// shaft the potentiometer reads, before the 4.8 gear), N m/A.
     pub kt: f64,
-    /// Rotor inertia, kg m^2.
+    /// Rotor and gearhead inertia at that shaft, kg m^2.
     pub rotor_inertia: f64,
     /// Viscous friction, N m s/rad.
     pub viscous: f64,
@@ -32,10 +33,10 @@ impl Default for MotorParams {
         Self {
             voltage: 12.0,
             resistance: 2.5,
-            kt: 0.015,
-            rotor_inertia: 3e-6,
-            viscous: 2e-6,
-            coulomb: 2e-4,
+            kt: 0.2,
+            rotor_inertia: 5e-4,
+            viscous: 1e-4,
+            coulomb: 5e-3,
             gear: 4.8,
             load_inertia: 2e-3,
             pwm_top: 1000,
@@ -137,7 +138,7 @@ mod tests {
         let mut a = DcMotor::new(MotorParams::default());
         a.rate = 50.0;
         let mut b = a;
-        // Dynamic braking: time constant J R / kt^2 (about 1 s with the defaults).
+        // Dynamic braking: time constant J R / kt^2 (about 40 ms with the defaults).
         for _ in 0..1000 {
             a.step(hbridge::brake(1000), 0.0, 0.001);
             b.step(

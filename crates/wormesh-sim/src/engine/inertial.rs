@@ -20,6 +20,7 @@ pub(super) struct Inertial<'a> {
     model: &'a BodyModel,
     terrain: &'a dyn Terrain,
     frame: Frame,
+    cm_frame: Frame,
     c: Vector3<f64>,
     v: Vector3<f64>,
     q: UnitQuaternion<f64>,
@@ -36,22 +37,15 @@ impl<'a> Inertial<'a> {
             model,
             terrain,
             frame: Frame::default(),
+            cm_frame: Frame::default(),
             c: Vector3::zeros(),
             v: Vector3::zeros(),
             q: UnitQuaternion::identity(),
             omega: Vector3::zeros(),
         }
     }
-}
 
-impl Engine for Inertial<'_> {
-    fn start(&mut self) -> Result<(), SimError> {
-        let s = super::initial_stance(self.model, self.terrain)?;
-        self.c = Vector3::new(0.0, 0.0, s.z);
-        self.q = UnitQuaternion::from_rotation_matrix(&orientation(0.0, s.roll, s.pitch));
-        Ok(())
-    }
-
+    /// Planar pose (X, Y, heading of the body frame) and the body's full orientation.
     fn pose(&self) -> (Pose2, Rotation3<f64>) {
         let r = self.q.to_rotation_matrix();
         let (_, _, yaw) = r.euler_angles();
@@ -63,6 +57,20 @@ impl Engine for Inertial<'_> {
             },
             r,
         )
+    }
+}
+
+impl Engine for Inertial<'_> {
+    fn start(&mut self) -> Result<(), SimError> {
+        let s = super::initial_stance(self.model, self.terrain)?;
+        self.c = Vector3::new(0.0, 0.0, s.z);
+        self.q = UnitQuaternion::from_rotation_matrix(&orientation(0.0, s.roll, s.pitch));
+        Ok(())
+    }
+
+    fn sample(&mut self, t: f64, points: &mut Vec<[f64; 2]>) -> f64 {
+        let pose = self.pose();
+        super::shape_sample(self.model, &mut self.cm_frame, pose, t, points)
     }
 
     fn step(&mut self, t: f64, dt: f64, stats: &mut ContactStats) -> Result<(), SimError> {

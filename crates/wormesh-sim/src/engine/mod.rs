@@ -1,9 +1,12 @@
-//! The shape-driven engine: the body's motion from its prescribed shape and the ground
-//! forces alone (docs/simulation.md). Two modes: quasi-static (force and moment balance at
-//! every step) and inertial (Newton-Euler of the composite body).
+//! The engines behind [`Simulation`] (docs/simulation.md). The shape-driven engine moves
+//! the body from its prescribed shape and the ground forces alone, in two modes:
+//! quasi-static (force and moment balance at every step) and inertial (Newton-Euler of the
+//! composite body). The joint-level engine ([`Mode::Rapier`]) simulates every module as a
+//! rigid body with servo or firmware-driven joints in rapier3d.
 
 mod inertial;
 mod quasi_static;
+pub mod rapier;
 
 use crate::body_model::{BodyModel, Frame};
 use crate::terrain::Terrain;
@@ -20,6 +23,9 @@ pub enum Mode {
     QuasiStatic,
     /// Newton-Euler of the composite body with its prescribed internal motion.
     Inertial,
+    /// Joint-level rigid-body dynamics in rapier3d: every CM and JM link a body, driven
+    /// joints, passive roll springs, closed loops ([`rapier`]).
+    Rapier,
 }
 
 impl Mode {
@@ -28,6 +34,7 @@ impl Mode {
         match self {
             Self::QuasiStatic => "quasi-static",
             Self::Inertial => "inertial",
+            Self::Rapier => "joint-level",
         }
     }
 }
@@ -35,11 +42,14 @@ impl Mode {
 /// Settings of a run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SimConfig {
-    /// Quasi-static or inertial.
+    /// Quasi-static, inertial or joint-level (rapier).
     pub mode: Mode,
+    /// Settings of the joint-level engine (used by [`Mode::Rapier`] only).
+    pub rapier: rapier::RapierConfig,
     /// Wave cycles to simulate.
     pub cycles: f64,
-    /// Time step, s; None: period / 200 (quasi-static) or 0.5 ms (inertial).
+    /// Time step, s; None: period / 200 (quasi-static), 0.5 ms (inertial), 1/60 s
+    /// (rapier, servo drive) or 1/240 s (rapier, firmware drive).
     pub dt: Option<f64>,
     /// Shape instants per cycle for the body model.
     pub shape_samples: usize,
@@ -53,6 +63,7 @@ impl Default for SimConfig {
     fn default() -> Self {
         Self {
             mode: Mode::QuasiStatic,
+            rapier: rapier::RapierConfig::default(),
             cycles: 5.0,
             dt: None,
             shape_samples: 64,
@@ -152,28 +163,64 @@ fn initial_stance(
     )
 }
 
+/// Joint tracking and loop closure of the joint-level engine over a run.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct JointStats {
+    /// RMS error of the driven joints of the active JMs against the gait (Eq. 1), rad,
+    /// after the first cycle.
+    pub tracking_rms: f64,
+    /// Largest such error, rad.
+    pub tracking_max: f64,
+    /// RMS gap of the loop-closing welds, m.
+    pub loop_gap_rms: f64,
+    /// Largest gap of a loop-closing weld, m.
+    pub loop_gap_max: f64,
+}
+
 /// One engine's state advanced step by step.
 trait Engine {
-    /// Advances by `dt` from time `t`; returns the pose (ground) at t + dt.
+    /// Advances by `dt` from time `t`.
     fn step(&mut self, t: f64, dt: f64, stats: &mut ContactStats) -> Result<(), SimError>;
-    /// Planar pose (X, Y, heading of the body frame) and the body's full orientation.
-    fn pose(&self) -> (Pose2, nalgebra::Rotation3<f64>);
+    /// The trajectory sample at time `t`: fills `points` with the ground positions (X, Y)
+    /// of the centre of mass then of every CM, m, and returns the body heading, rad.
+    fn sample(&mut self, t: f64, points: &mut Vec<[f64; 2]>) -> f64;
     /// Sets up the state at t = 0.
     fn start(&mut self) -> Result<(), SimError>;
+    /// Joint tracking and loop closure (joint-level engines only).
+    fn joints(&self) -> Option<JointStats> {
+        None
+    }
+}
+
+/// The sample of a shape-driven engine: the body model's CMs placed by the body pose.
+fn shape_sample(
+    model: &BodyModel,
+    frame: &mut Frame,
+    (pose, rot): (Pose2, nalgebra::Rotation3<f64>),
+    t: f64,
+    points: &mut Vec<[f64; 2]>,
+) -> f64 {
+    model.eval_cms(t, frame);
+    points.clear();
+    points.push([pose.x, pose.y]);
+    for c in &frame.cms {
+        let o = rot * c;
+        points.push([pose.x + o.x, pose.y + o.y]);
+    }
+    pose.theta
 }
 
 /// A simulation run: drive it with [`Simulation::step`] until [`Simulation::done`].
 pub struct Simulation<'a> {
     formation: &'a Formation,
     gait: &'a Gait,
-    model: &'a BodyModel,
     engine: Box<dyn Engine + 'a>,
     /// Settings.
     pub config: SimConfig,
     dt: f64,
     steps: usize,
     step: usize,
-    frame: Frame,
+    points: Vec<[f64; 2]>,
     /// Ground-frame trajectory of the centre of mass and every CM so far.
     pub trajectory: Trajectory,
     /// Contact statistics so far.
@@ -181,12 +228,38 @@ pub struct Simulation<'a> {
 }
 
 impl<'a> Simulation<'a> {
-    /// Sets up a run of `gait` on `formation` over `terrain` with body model `model`.
+    /// Sets up a run of `gait` on `formation` over `terrain` with body model `model` (the
+    /// shape-driven engine's; [`Mode::Rapier`] builds its own bodies and ignores it).
     pub fn new(
         formation: &'a Formation,
         gait: &'a Gait,
         terrain: &'a dyn Terrain,
         model: &'a BodyModel,
+        config: SimConfig,
+    ) -> Result<Self, SimError> {
+        Self::build(formation, gait, terrain, Some(model), config)
+    }
+
+    /// Sets up a run of the joint-level engine ([`Mode::Rapier`], whatever
+    /// `config.mode` says): no body model needed.
+    pub fn joint_level(
+        formation: &'a Formation,
+        gait: &'a Gait,
+        terrain: &'a dyn Terrain,
+        config: SimConfig,
+    ) -> Result<Self, SimError> {
+        let config = SimConfig {
+            mode: Mode::Rapier,
+            ..config
+        };
+        Self::build(formation, gait, terrain, None, config)
+    }
+
+    fn build(
+        formation: &'a Formation,
+        gait: &'a Gait,
+        terrain: &'a dyn Terrain,
+        model: Option<&'a BodyModel>,
         config: SimConfig,
     ) -> Result<Self, SimError> {
         let period = gait.period();
@@ -200,6 +273,7 @@ impl<'a> Simulation<'a> {
         let default_dt = match config.mode {
             Mode::QuasiStatic => period / 200.0,
             Mode::Inertial => 5e-4,
+            Mode::Rapier => config.rapier.default_dt(period),
         };
         let dt = config.dt.unwrap_or(default_dt);
         if !(dt.is_finite() && dt > 0.0 && dt <= period / 8.0) {
@@ -216,13 +290,27 @@ impl<'a> Simulation<'a> {
         let per_cycle = (period / dt).round().max(8.0);
         let dt = period / per_cycle;
         let steps = (config.cycles * per_cycle).round() as usize;
-        let mut engine: Box<dyn Engine> = match config.mode {
-            Mode::QuasiStatic => Box::new(quasi_static::QuasiStatic::new(
+        let mut engine: Box<dyn Engine> = match (config.mode, model) {
+            (Mode::QuasiStatic, Some(model)) => Box::new(quasi_static::QuasiStatic::new(
                 model,
                 terrain,
                 config.eps_min,
             )),
-            Mode::Inertial => Box::new(inertial::Inertial::new(model, terrain)),
+            (Mode::Inertial, Some(model)) => Box::new(inertial::Inertial::new(model, terrain)),
+            (Mode::Rapier, _) => Box::new(rapier::Rapier::new(
+                formation,
+                gait,
+                terrain,
+                &config.rapier,
+                dt,
+            )?),
+            (mode, None) => {
+                return Err(SimError::Config {
+                    field: "mode".into(),
+                    value: mode.name().into(),
+                    allowed: "`joint-level` without a body model".into(),
+                })
+            }
         };
         engine.start()?;
         let mut bodies = vec!["COM".to_string()];
@@ -230,13 +318,12 @@ impl<'a> Simulation<'a> {
         let mut sim = Self {
             formation,
             gait,
-            model,
             engine,
             config,
             dt,
             steps,
             step: 0,
-            frame: Frame::default(),
+            points: Vec::new(),
             trajectory: Trajectory::new(bodies),
             stats: ContactStats::new(),
         };
@@ -245,15 +332,14 @@ impl<'a> Simulation<'a> {
     }
 
     fn record(&mut self, t: f64) {
-        self.model.eval_cms(t, &mut self.frame);
-        let (pose, rot) = self.engine.pose();
-        let mut points = vec![[pose.x, pose.y]];
-        for c in &self.frame.cms {
-            let o = rot * c;
-            points.push([pose.x + o.x, pose.y + o.y]);
-        }
-        let heading = pose.theta + self.gait.active.gait_angle();
-        self.trajectory.push(t, heading, &points);
+        let theta = self.engine.sample(t, &mut self.points);
+        let heading = theta + self.gait.active.gait_angle();
+        self.trajectory.push(t, heading, &self.points);
+    }
+
+    /// Joint tracking and loop closure so far (the joint-level engine only).
+    pub fn joints(&self) -> Option<JointStats> {
+        self.engine.joints()
     }
 
     /// The time step, s (a whole fraction of the period).

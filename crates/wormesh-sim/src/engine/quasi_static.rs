@@ -14,6 +14,7 @@ pub(super) struct QuasiStatic<'a> {
     terrain: &'a dyn Terrain,
     eps_min: f64,
     frame: Frame,
+    cm_frame: Frame,
     pose: Pose2,
     stance: (f64, f64, f64),
     mid_stance: Option<(f64, f64, f64)>,
@@ -28,6 +29,7 @@ impl<'a> QuasiStatic<'a> {
             terrain,
             eps_min,
             frame: Frame::default(),
+            cm_frame: Frame::default(),
             pose: Pose2::default(),
             stance: (0.0, 0.0, 0.0),
             mid_stance: None,
@@ -41,6 +43,14 @@ impl<'a> QuasiStatic<'a> {
             reason: reason.into(),
         }
     }
+
+    /// Planar pose (X, Y, heading of the body frame) and the body's full orientation.
+    fn pose(&self) -> (Pose2, Rotation3<f64>) {
+        (
+            self.pose,
+            orientation(self.pose.theta, self.stance.1, self.stance.2),
+        )
+    }
 }
 
 impl Engine for QuasiStatic<'_> {
@@ -50,11 +60,9 @@ impl Engine for QuasiStatic<'_> {
         Ok(())
     }
 
-    fn pose(&self) -> (Pose2, Rotation3<f64>) {
-        (
-            self.pose,
-            orientation(self.pose.theta, self.stance.1, self.stance.2),
-        )
+    fn sample(&mut self, t: f64, points: &mut Vec<[f64; 2]>) -> f64 {
+        let pose = self.pose();
+        super::shape_sample(self.model, &mut self.cm_frame, pose, t, points)
     }
 
     fn step(&mut self, t: f64, dt: f64, stats: &mut ContactStats) -> Result<(), SimError> {

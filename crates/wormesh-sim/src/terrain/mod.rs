@@ -39,6 +39,11 @@ pub trait Terrain: Send + Sync + std::fmt::Debug {
     fn contact(&self) -> ContactLaw;
     /// Slip-velocity scale of regularised friction (inertial mode), m/s.
     fn slip_scale(&self) -> f64;
+    /// Whether the ground is the plane z = 0 with uniform friction (what the joint-level
+    /// engine can model so far).
+    fn is_flat(&self) -> bool {
+        false
+    }
 }
 
 /// Flat, uniform ground at z = 0.
@@ -67,5 +72,8 @@ impl Terrain for Flat {
     }
     fn slip_scale(&self) -> f64 {
         self.slip_scale
+    }
+    fn is_flat(&self) -> bool {
+        true
     }
 }

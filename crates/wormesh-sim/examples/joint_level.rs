@@ -1,0 +1,72 @@
+//! A gait on the 3x3 composition through the joint-level (rapier) engine, with the
+//! servo or the firmware drive:
+//!
+//!     cargo run --release -p wormesh-sim --example joint_level -- fig9a [servo|firmware] [NAME=VALUE ...]
+//!
+//! Solver studies (docs/simulation.md) through the environment: `WM_SUBSTEP` (s),
+//! `WM_ITERATIONS`, `WM_DT` (s), `WM_DAMPING` (N s/m), `WM_STIFFNESS` (N/mm).
+
+use wormesh_core::analysis::summarize;
+use wormesh_core::{Formation, Gait};
+use wormesh_sim::engine::rapier::{Drive, RapierConfig};
+use wormesh_sim::{SimConfig, Simulation, TerrainSpec};
+
+/// A number from the environment (solver studies).
+fn env(name: &str) -> Option<f64> {
+    std::env::var(name).ok()?.parse().ok()
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args: Vec<String> = std::env::args().collect();
+    let name = args.get(1).map(String::as_str).unwrap_or("fig9a");
+    let drive = match args.get(2).map(String::as_str) {
+        None | Some("servo") => Drive::Servo,
+        Some("firmware") => Drive::Firmware,
+        Some(other) => return Err(format!("drive `{other}`: allowed `servo` or `firmware`").into()),
+    };
+    let imc = Formation::imc();
+    let mut spec = wormesh_core::gait::presets::spec("gait", name)?;
+    for set in args.iter().skip(3) {
+        spec.set(set)?;
+    }
+    let gait = Gait::resolve(&spec, &imc)?;
+    let ground = TerrainSpec {
+        damping_n_s_per_m: env("WM_DAMPING"),
+        stiffness_n_per_mm: env("WM_STIFFNESS"),
+        ..TerrainSpec::default()
+    }
+    .build()?;
+    let config = SimConfig {
+        cycles: 3.0,
+        rapier: RapierConfig {
+            drive,
+            substep: env("WM_SUBSTEP").unwrap_or(1.0 / 240.0),
+            iterations: env("WM_ITERATIONS").map(|v| v as usize).unwrap_or(8),
+            ..RapierConfig::default()
+        },
+        dt: env("WM_DT"),
+        ..SimConfig::default()
+    };
+    let wall = std::time::Instant::now();
+    let mut sim = Simulation::joint_level(&imc, &gait, ground.as_ref(), config)?;
+    while !sim.done() {
+        sim.step()?;
+    }
+    let wall = wall.elapsed().as_secs_f64();
+    let s = summarize(&sim.trajectory, gait.period(), 1).ok_or("too short")?;
+    let j = sim.joints().unwrap_or_default();
+    println!(
+        "{name} ({}): v_x {:.3} mm/s, v_y {:.3} mm/s, heading {:.4} deg/cycle; tracking {:.3} deg RMS ({:.3} max); loop gap {:.4} mm RMS ({:.4} max); slip {:?}; {:.1}x real time",
+        drive.name(),
+        s.v_x * 1e3,
+        s.v_y * 1e3,
+        s.heading_per_cycle.to_degrees(),
+        j.tracking_rms.to_degrees(),
+        j.tracking_max.to_degrees(),
+        j.loop_gap_rms * 1e3,
+        j.loop_gap_max * 1e3,
+        sim.stats.slip_ratio(),
+        sim.time() / wall
+    );
+    Ok(())
+}

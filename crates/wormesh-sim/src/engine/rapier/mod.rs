@@ -1,0 +1,406 @@
+//! The joint-level engine: every CM and JM link a rigid body in rapier3d, with the
+//! universal joints (pitch, yaw) and passive spring roll hinges of DESIGN.md section 1,
+//! servo or firmware-driven joints, and the terrain's friction and contact compliance
+//! (docs/simulation.md, "The joint-level engine").
+//!
+//! Solver: small multibodies (one per CM, [`mesh`]) closed by impulse welds; each step is
+//! split into substeps of at most `substep` s, each with `iterations` Gauss-Seidel
+//! iterations. The gait's amplitudes
+//! ramp in over `ramp_cycles` from the flat mesh (servo drive; the firmware starts on its
+//! own). Contacts are recomputed at every step (no recycling: the robot's motions are
+//! millimetres, below rapier's recycling tolerance).
+
+mod drive;
+mod mesh;
+
+pub use drive::Drive;
+
+use super::{ContactStats, Engine, JointStats, SimError};
+use crate::drive::{BusConfig, MotorParams};
+use crate::terrain::Terrain;
+use drive::{Firmware, HingeState};
+use mesh::Mesh;
+use rapier3d_f64::prelude::*;
+use wormesh_core::{Formation, Gait};
+
+/// Settings of the joint-level engine.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RapierConfig {
+    /// Servos or the firmware nodes.
+    pub drive: Drive,
+    /// Longest solver substep, s: each step is split into whole substeps no longer than
+    /// this (1/240 s keeps the mesh's mirror symmetry to about 2 %: docs/simulation.md).
+    pub substep: f64,
+    /// Gauss-Seidel iterations per substep.
+    pub iterations: usize,
+    /// Stiffness of the servos (servo drive) or of the gear train (firmware drive),
+    /// N m/rad.
+    pub servo_stiffness: f64,
+    /// Their damping, N m s/rad.
+    pub servo_damping: f64,
+    /// Damping of the roll springs and of the inactive JMs' soft yaw hold, N m s/rad.
+    pub passive_damping: f64,
+    /// Cycles over which the gait's amplitudes ramp in (servo drive).
+    pub ramp_cycles: f64,
+    /// The simulated CAN bus (firmware drive).
+    pub bus: BusConfig,
+    /// The DC motors (firmware drive).
+    pub motor: MotorParams,
+}
+
+impl Default for RapierConfig {
+    fn default() -> Self {
+        Self {
+            drive: Drive::Servo,
+            substep: 1.0 / 240.0,
+            iterations: 8,
+            servo_stiffness: 300.0,
+            servo_damping: 3.0,
+            passive_damping: 0.05,
+            ramp_cycles: 0.5,
+            bus: BusConfig::default(),
+            motor: MotorParams::default(),
+        }
+    }
+}
+
+impl RapierConfig {
+    /// The default step for a gait of period `period` s: 1/60 s (servo) or 1/240 s
+    /// (firmware: the gear train is explicit between steps), at most period / 240.
+    pub fn default_dt(&self, period: f64) -> f64 {
+        let dt = match self.drive {
+            Drive::Servo => 1.0 / 60.0,
+            Drive::Firmware => 1.0 / 240.0,
+        };
+        dt.min(period / 240.0)
+    }
+
+    fn check(&self) -> Result<(), SimError> {
+        let range = |field: &str, v: f64, lo: f64, hi: f64, unit: &str| {
+            if v.is_finite() && v >= lo && v <= hi {
+                Ok(())
+            } else {
+                Err(SimError::Config {
+                    field: field.into(),
+                    value: format!("{v}{unit}"),
+                    allowed: format!("[{lo:e}, {hi:e}]{unit}"),
+                })
+            }
+        };
+        range("substep", self.substep, 1e-5, 0.1, " s")?;
+        range("iterations", self.iterations as f64, 1.0, 256.0, "")?;
+        range(
+            "servo_stiffness",
+            self.servo_stiffness,
+            1e-3,
+            1e6,
+            " N m/rad",
+        )?;
+        range("servo_damping", self.servo_damping, 0.0, 1e4, " N m s/rad")?;
+        range(
+            "passive_damping",
+            self.passive_damping,
+            0.0,
+            1e4,
+            " N m s/rad",
+        )?;
+        range("ramp_cycles", self.ramp_cycles, 0.0, 100.0, "")
+    }
+}
+
+/// Running sums of a squared error.
+#[derive(Debug, Clone, Copy, Default)]
+struct Rms {
+    sum: f64,
+    n: usize,
+    max: f64,
+}
+
+impl Rms {
+    fn add(&mut self, e: f64) {
+        self.sum += e * e;
+        self.n += 1;
+        self.max = self.max.max(e.abs());
+    }
+
+    fn rms(&self) -> f64 {
+        (self.sum / self.n.max(1) as f64).sqrt()
+    }
+}
+
+pub(super) struct Rapier<'a> {
+    gait: &'a Gait,
+    config: RapierConfig,
+    world: PhysicsWorld,
+    mesh: Mesh,
+    firmware: Option<Firmware>,
+    /// CM positions of the flat mesh relative to their centroid, m.
+    flat: Vec<[f64; 2]>,
+    tracking: Rms,
+    gap: Rms,
+    hinge_states: Vec<HingeState>,
+    last_com: Option<Vector>,
+}
+
+impl<'a> Rapier<'a> {
+    pub(super) fn new(
+        formation: &'a Formation,
+        gait: &'a Gait,
+        terrain: &dyn Terrain,
+        config: &RapierConfig,
+        dt: f64,
+    ) -> Result<Self, SimError> {
+        config.check()?;
+        if !terrain.is_flat() {
+            return Err(SimError::Config {
+                field: "terrain".into(),
+                value: terrain.name(),
+                allowed: "flat ground (the joint-level engine has no height field yet)".into(),
+            });
+        }
+        let mut world = PhysicsWorld {
+            gravity: Vector::new(0.0, 0.0, -9.81),
+            ..PhysicsWorld::default()
+        };
+        let p = &mut world.integration_parameters;
+        p.dt = dt;
+        p.num_solver_iterations = (dt / config.substep).ceil().max(1.0) as usize;
+        p.num_internal_pgs_iterations = config.iterations;
+        p.contact_recycling = false;
+        // The terrain's contact law as the ground contact's spring: natural frequency and
+        // damping ratio of the robot's weight shared by the CMs' bottom corners.
+        let law = terrain.contact();
+        let m = &formation.morphology;
+        let mass =
+            formation.cells().len() as f64 * m.cm_mass + formation.jms().len() as f64 * m.jm_mass;
+        let per_point = mass / (4 * formation.cells().len()) as f64;
+        let omega = (law.stiffness / per_point).sqrt();
+        let zeta = law.damping / (2.0 * (law.stiffness * per_point).sqrt());
+        p.static_contact_softness =
+            SpringCoefficients::new(omega / std::f64::consts::TAU, zeta.max(0.05));
+        let mesh = mesh::build(
+            &mut world,
+            formation,
+            gait,
+            terrain.friction(0.0, 0.0),
+            config,
+        );
+        let firmware = (config.drive == Drive::Firmware).then(|| {
+            Firmware::new(
+                formation,
+                gait,
+                config.bus.clone(),
+                config.motor,
+                config.servo_stiffness,
+                config.servo_damping,
+            )
+        });
+        let centroid = |c: &[[f64; 2]]| {
+            let n = c.len().max(1) as f64;
+            let s = c.iter().fold([0.0, 0.0], |a, p| [a[0] + p[0], a[1] + p[1]]);
+            [s[0] / n, s[1] / n]
+        };
+        let flat: Vec<[f64; 2]> = (0..formation.cells().len())
+            .map(|c| formation.flat_position(c))
+            .collect();
+        let o = centroid(&flat);
+        let flat = flat.iter().map(|p| [p[0] - o[0], p[1] - o[1]]).collect();
+        Ok(Self {
+            gait,
+            config: config.clone(),
+            world,
+            mesh,
+            firmware,
+            flat,
+            tracking: Rms::default(),
+            gap: Rms::default(),
+            hinge_states: Vec::new(),
+            last_com: None,
+        })
+    }
+
+    fn centre_of_mass(&self) -> Vector {
+        let (mut sum, mut mass) = (Vector::ZERO, 0.0);
+        for (_, b) in self.world.bodies.iter().filter(|(_, b)| b.is_dynamic()) {
+            sum += b.center_of_mass() * b.mass();
+            mass += b.mass();
+        }
+        sum / mass.max(f64::MIN_POSITIVE)
+    }
+
+    /// Sets every hinge motor for the step from `t` to `t1`.
+    fn drive(&mut self, t: f64, t1: f64) {
+        let period = self.gait.period();
+        let ramp = |t: f64| {
+            if self.config.ramp_cycles <= 0.0 {
+                1.0
+            } else {
+                (t / (self.config.ramp_cycles * period)).min(1.0)
+            }
+        };
+        if let Some(fw) = &mut self.firmware {
+            self.hinge_states.clear();
+            for h in self
+                .mesh
+                .hinges
+                .iter()
+                .filter(|h| h.driven && fw.drives(h.jm))
+            {
+                if let Some((q, rate)) = h.state(&self.world) {
+                    self.hinge_states.push(HingeState {
+                        jm: h.jm,
+                        kind: h.kind,
+                        q,
+                        rate,
+                    });
+                }
+            }
+            fw.advance(t1 - t, &self.hinge_states);
+        }
+        for h in &self.mesh.hinges {
+            let (target, rate) = match &self.firmware {
+                Some(fw) if h.driven && fw.drives(h.jm) => {
+                    fw.command(h.jm, h.kind).unwrap_or((0.0, 0.0))
+                }
+                _ if h.driven => {
+                    let a = h.target(self.gait, t) * ramp(t);
+                    let b = h.target(self.gait, t1) * ramp(t1);
+                    (b, (b - a) / (t1 - t))
+                }
+                _ => (0.0, 0.0),
+            };
+            h.set_motor(&mut self.world, target, rate);
+        }
+    }
+
+    /// Tracking of the driven hinges of the active JMs against Eq. 1 (firmware drive: the
+    /// mechanism's angles of the gait's motor wave) and the welds' gaps.
+    fn measure(&mut self, t: f64) {
+        if t > self.gait.period() * self.config.ramp_cycles.max(1.0) {
+            for h in &self.mesh.hinges {
+                if !(h.driven && self.gait.wave(h.jm).is_some()) {
+                    continue;
+                }
+                let target = match &self.firmware {
+                    Some(fw) if fw.drives(h.jm) => {
+                        Firmware::mechanism_target(self.gait, h.jm, h.kind, t)
+                    }
+                    _ => h.target(self.gait, t),
+                };
+                if let Some((q, _)) = h.state(&self.world) {
+                    self.tracking.add(q - target);
+                }
+            }
+        }
+        for w in &self.mesh.welds {
+            let at = |i: usize| self.world.bodies[w.bodies[i]].position() * w.anchors[i];
+            self.gap.add((at(0) - at(1)).length());
+        }
+    }
+
+    /// Loaded contacts of the robot on the ground: normal forces, slip speeds, depth.
+    fn contacts(&self, dt: f64, normals: &mut Vec<f64>, slips: &mut Vec<f64>) -> f64 {
+        normals.clear();
+        slips.clear();
+        let mut depth: f64 = 0.0;
+        for pair in self.world.narrow_phase.contact_pairs_with(self.mesh.ground) {
+            let PairContacts::Rigid(rc) = &pair.contacts else {
+                continue;
+            };
+            let robot = if pair.collider1 == self.mesh.ground {
+                pair.collider2
+            } else {
+                pair.collider1
+            };
+            let Some(collider) = self.world.colliders.get(robot) else {
+                continue;
+            };
+            let Some(body) = collider.parent().and_then(|b| self.world.bodies.get(b)) else {
+                continue;
+            };
+            let robot_is_1 = pair.collider1 == robot;
+            for manifold in rc.solver_manifolds() {
+                for p in &manifold.points {
+                    if p.data.impulse <= 0.0 {
+                        continue;
+                    }
+                    let local = if robot_is_1 { p.local_p1 } else { p.local_p2 };
+                    let at = collider.position() * local;
+                    let v = body.velocity_at_point(at);
+                    normals.push(p.data.impulse / dt);
+                    slips.push(v.x.hypot(v.y));
+                    depth = depth.max(-p.dist);
+                }
+            }
+        }
+        depth
+    }
+}
+
+impl Engine for Rapier<'_> {
+    fn start(&mut self) -> Result<(), SimError> {
+        self.last_com = Some(self.centre_of_mass());
+        Ok(())
+    }
+
+    fn step(&mut self, t: f64, dt: f64, stats: &mut ContactStats) -> Result<(), SimError> {
+        self.drive(t, t + dt);
+        self.world.step();
+        let com = self.centre_of_mass();
+        let runaway = self.mesh.cms.iter().any(|&b| {
+            let body = &self.world.bodies[b];
+            !body.translation().is_finite() || body.linvel().length() > 10.0
+        });
+        if runaway || !com.is_finite() {
+            return Err(SimError::Unstable {
+                t: t + dt,
+                reason: "a module's position is not finite or it moves faster than 10 m/s".into(),
+            });
+        }
+        self.measure(t + dt);
+        let (mut normals, mut slips) = (Vec::new(), Vec::new());
+        let depth = self.contacts(dt, &mut normals, &mut slips);
+        let last = self.last_com.replace(com).unwrap_or(com);
+        let speed = (com - last).truncate().length() / dt;
+        stats.record(&normals, &slips, speed, depth);
+        Ok(())
+    }
+
+    fn sample(&mut self, _t: f64, points: &mut Vec<[f64; 2]>) -> f64 {
+        let com = self.centre_of_mass();
+        points.clear();
+        points.push([com.x, com.y]);
+        let cms: Vec<[f64; 2]> = self
+            .mesh
+            .cms
+            .iter()
+            .map(|&b| {
+                let p = self.world.bodies[b].translation();
+                [p.x, p.y]
+            })
+            .collect();
+        points.extend_from_slice(&cms);
+        // Heading: the rotation that best maps the flat mesh onto the CM centres
+        // (two-dimensional Procrustes).
+        let n = cms.len().max(1) as f64;
+        let c = cms
+            .iter()
+            .fold([0.0, 0.0], |a, p| [a[0] + p[0] / n, a[1] + p[1] / n]);
+        let (mut cross, mut dot) = (0.0, 0.0);
+        for (r0, p) in self.flat.iter().zip(&cms) {
+            let r = [p[0] - c[0], p[1] - c[1]];
+            cross += r0[0] * r[1] - r0[1] * r[0];
+            dot += r0[0] * r[0] + r0[1] * r[1];
+        }
+        cross.atan2(dot)
+    }
+
+    fn joints(&self) -> Option<JointStats> {
+        Some(JointStats {
+            tracking_rms: self.tracking.rms(),
+            tracking_max: self.tracking.max,
+            loop_gap_rms: self.gap.rms(),
+            loop_gap_max: self.gap.max,
+        })
+    }
+}

@@ -1,0 +1,176 @@
+//! The joint-level (rapier) engine against the paper's claims (C1-C5, as for the
+//! shape-driven engine), mirror symmetry, determinism, joint tracking and loop closure,
+//! and the firmware drive against the servos (issue: the robot's control stack).
+
+mod common;
+
+use common::{displacement, run_config, spec};
+use wormesh_core::analysis::{summarize, MotionSummary};
+use wormesh_core::{Formation, Gait};
+use wormesh_sim::engine::rapier::{Drive, RapierConfig};
+use wormesh_sim::{JointStats, Mode, SimConfig, Simulation, TerrainSpec};
+
+fn config(drive: Drive, cycles: f64) -> SimConfig {
+    SimConfig {
+        mode: Mode::Rapier,
+        cycles,
+        rapier: RapierConfig {
+            drive,
+            ..RapierConfig::default()
+        },
+        ..SimConfig::default()
+    }
+}
+
+fn run(preset: &str, sets: &[&str]) -> MotionSummary {
+    run_config(
+        &spec(preset, sets),
+        config(Drive::Servo, 3.0),
+        TerrainSpec::default(),
+    )
+    .0
+}
+
+/// A run with its joint statistics.
+fn run_joints(preset: &str, sets: &[&str], drive: Drive) -> (MotionSummary, JointStats) {
+    let f = Formation::imc();
+    let g = Gait::resolve(&spec(preset, sets), &f).unwrap();
+    let terrain = TerrainSpec::default().build().unwrap();
+    let mut sim = Simulation::joint_level(&f, &g, terrain.as_ref(), config(drive, 3.0)).unwrap();
+    while !sim.done() {
+        sim.step().unwrap();
+    }
+    let s = summarize(&sim.trajectory, g.period(), 1).unwrap();
+    (s, sim.joints().unwrap())
+}
+
+#[test]
+fn c1_pedal_moves_along_the_chains() {
+    common::c1_pedal_moves_along_the_chains(&run);
+}
+
+#[test]
+fn c2_beta_pi_moves_across_the_chains() {
+    common::c2_beta_pi_moves_across_the_chains(&run);
+}
+
+#[test]
+fn c3_flipping_sigma_flips_v_x() {
+    common::c3_flipping_sigma_flips_v_x(&run);
+}
+
+#[test]
+fn c4_omnidirectional_and_more_a_h_turns_transverse() {
+    common::c4_omnidirectional_and_more_a_h_turns_transverse(&run);
+}
+
+#[test]
+fn c5_unequal_a_h_turns_and_the_larger_side_travels_further() {
+    common::c5_unequal_a_h_turns_and_the_larger_side_travels_further(&run);
+}
+
+#[test]
+fn pitch_only_beta_pi_drifts_under_2_percent_of_the_stride() {
+    // The solver's sweep order breaks the mesh's mirror symmetry; substeps of 1/240 s
+    // keep the drift below 2 % of the pedal stride per cycle (docs/simulation.md).
+    common::pitch_only_beta_pi_does_not_drift(&run, 0.02);
+}
+
+#[test]
+fn sigma_flipped_fig9a_mirrors_within_5_percent() {
+    let (a, b) = (run("fig9a", &[]), run("fig9a", &["sigma=1.5pi"]));
+    let speed = a.v_x.hypot(a.v_y);
+    assert!(
+        (a.v_x + b.v_x).hypot(a.v_y - b.v_y) < 0.05 * speed,
+        "{a:?} vs {b:?}"
+    );
+}
+
+#[test]
+fn servos_track_within_half_a_degree_and_welds_close_within_a_millimetre() {
+    for name in ["fig9a", "table3"] {
+        let (_, j) = run_joints(name, &[], Drive::Servo);
+        assert!(j.tracking_rms.to_degrees() < 0.5, "{name}: {j:?}");
+        assert!(j.tracking_rms > 0.0, "{name}: {j:?}");
+        assert!(j.loop_gap_max < 1e-3, "{name}: {j:?}");
+    }
+}
+
+#[test]
+fn rapier_agrees_with_the_shape_engine_on_fig9a_within_25_percent() {
+    let r = run("fig9a", &[]);
+    let q = run_config(
+        &spec("fig9a", &[]),
+        SimConfig {
+            cycles: 3.0,
+            ..SimConfig::default()
+        },
+        TerrainSpec::default(),
+    )
+    .0;
+    let speed = q.v_x.hypot(q.v_y);
+    assert!(
+        (r.v_x - q.v_x).hypot(r.v_y - q.v_y) < 0.25 * speed,
+        "{r:?} vs {q:?}"
+    );
+    // Both move the same chain ends the same way (Fig. 9a: equal A_h, nearly equal ends).
+    let (a, b) = (displacement(&r, "M11"), displacement(&r, "M33"));
+    assert!((a - b).abs() < 0.1 * a, "{a} vs {b}");
+}
+
+#[test]
+fn two_runs_are_bit_identical() {
+    let f = Formation::imc();
+    let g = Gait::preset("table4", &f).unwrap();
+    let terrain = TerrainSpec::default().build().unwrap();
+    let go = || {
+        let mut sim =
+            Simulation::joint_level(&f, &g, terrain.as_ref(), config(Drive::Servo, 0.5)).unwrap();
+        while !sim.done() {
+            sim.step().unwrap();
+        }
+        sim.trajectory
+    };
+    assert_eq!(go(), go());
+}
+
+#[test]
+fn firmware_drive_moves_table3_within_20_percent_of_the_servos() {
+    // The same joint motion for both: the ideal differential (what the mechanism makes of
+    // the motor wave; the preset's linear approximation overstates A_h by 21 %).
+    let sets = ["mechanism=ideal"];
+    let (servo, js) = run_joints("table3", &sets, Drive::Servo);
+    let (firmware, jf) = run_joints("table3", &sets, Drive::Firmware);
+    let speed = servo.v_x.hypot(servo.v_y);
+    let gap = (firmware.v_x - servo.v_x).hypot(firmware.v_y - servo.v_y);
+    eprintln!(
+        "table3: servo ({:.3}, {:.3}) mm/s, tracking {:.3} deg; firmware ({:.3}, {:.3}) mm/s, tracking {:.3} deg; difference {:.1} %",
+        servo.v_x * 1e3,
+        servo.v_y * 1e3,
+        js.tracking_rms.to_degrees(),
+        firmware.v_x * 1e3,
+        firmware.v_y * 1e3,
+        jf.tracking_rms.to_degrees(),
+        100.0 * gap / speed
+    );
+    assert!(gap < 0.2 * speed, "{servo:?} vs {firmware:?}");
+    assert!(jf.tracking_rms.to_degrees() < 1.0, "{jf:?}");
+}
+
+#[test]
+fn a_nan_solver_substep_is_refused_with_its_name() {
+    let f = Formation::imc();
+    let g = Gait::preset("fig9a", &f).unwrap();
+    let terrain = TerrainSpec::default().build().unwrap();
+    let bad = SimConfig {
+        rapier: RapierConfig {
+            substep: f64::NAN,
+            ..RapierConfig::default()
+        },
+        ..config(Drive::Servo, 1.0)
+    };
+    let err = Simulation::joint_level(&f, &g, terrain.as_ref(), bad)
+        .err()
+        .expect("NaN substep refused");
+    assert!(err.to_string().contains("substep"), "{err}");
+}
