@@ -1,8 +1,11 @@
 //! # wormesh-sim
 //!
-//! Contact simulation of WORMESH-II mesh robots. The shape-driven engine moves the body
-//! from its prescribed shape (the core's closed mesh shape) and the ground forces alone:
-//! compliant normal contacts, Coulomb friction, gravity (docs/simulation.md).
+//! Contact simulation of WORMESH-II mesh robots (docs/simulation.md). The shape-driven
+//! engine moves the body from its prescribed shape (the core's closed mesh shape) and the
+//! ground forces alone: compliant normal contacts, Coulomb friction, gravity. The
+//! joint-level engine ([`Simulation::joint_level`], [`engine::rapier`]) simulates every
+//! module as a rigid body in rapier3d, its joints driven by servos or by the firmware
+//! nodes on a simulated CAN bus ([`drive`]).
 //!
 //! ```
 //! use wormesh_core::analysis::summarize;
