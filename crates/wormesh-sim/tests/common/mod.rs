@@ -125,3 +125,34 @@ pub fn pitch_only_beta_pi_does_not_drift(run: Run, tolerance: f64) {
         );
     }
 }
+
+/// The #[test] functions of C1-C5 for an engine's `run(preset, sets)`.
+macro_rules! claim_tests {
+    ($run:expr) => {
+        #[test]
+        fn c1_pedal_moves_along_the_chains() {
+            common::c1_pedal_moves_along_the_chains(&$run);
+        }
+
+        #[test]
+        fn c2_beta_pi_moves_across_the_chains() {
+            common::c2_beta_pi_moves_across_the_chains(&$run);
+        }
+
+        #[test]
+        fn c3_flipping_sigma_flips_v_x() {
+            common::c3_flipping_sigma_flips_v_x(&$run);
+        }
+
+        #[test]
+        fn c4_omnidirectional_and_more_a_h_turns_transverse() {
+            common::c4_omnidirectional_and_more_a_h_turns_transverse(&$run);
+        }
+
+        #[test]
+        fn c5_unequal_a_h_turns_and_the_larger_side_travels_further() {
+            common::c5_unequal_a_h_turns_and_the_larger_side_travels_further(&$run);
+        }
+    };
+}
+pub(crate) use claim_tests;

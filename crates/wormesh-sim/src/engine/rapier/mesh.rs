@@ -9,7 +9,7 @@
 
 use super::RapierConfig;
 use rapier3d_f64::prelude::*;
-use wormesh_core::formation::HingeKind;
+use wormesh_core::formation::{Direction, HingeKind};
 use wormesh_core::gait::JointTargets;
 use wormesh_core::{Formation, Gait};
 
@@ -160,8 +160,8 @@ pub(super) fn build(
             let b2 = body(world, hinge_at, None);
             let e = 0.25 * l;
             let size = |along: f64, across: f64| match jm.direction {
-                wormesh_core::formation::Direction::X => (along, across, across),
-                wormesh_core::formation::Direction::Y => (across, along, across),
+                Direction::X => (along, across, across),
+                Direction::Y => (across, along, across),
             };
             let (sx, sy, sz) = size(e, 0.5 * hj);
             let half = body(
