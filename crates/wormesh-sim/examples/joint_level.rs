@@ -36,13 +36,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ..TerrainSpec::default()
     }
     .build()?;
+    let defaults = RapierConfig::default();
     let config = SimConfig {
         cycles: 3.0,
         rapier: RapierConfig {
             drive,
-            substep: env("WM_SUBSTEP").unwrap_or(1.0 / 240.0),
-            iterations: env("WM_ITERATIONS").map(|v| v as usize).unwrap_or(8),
-            ..RapierConfig::default()
+            substep: env("WM_SUBSTEP").unwrap_or(defaults.substep),
+            iterations: env("WM_ITERATIONS").map_or(defaults.iterations, |v| v as usize),
+            ..defaults
         },
         dt: env("WM_DT"),
         ..SimConfig::default()

@@ -54,6 +54,14 @@ fn pitch_only_beta_pi_drifts_under_2_percent_of_the_stride() {
 }
 
 #[test]
+fn alternating_build_order_keeps_fig9e_on_its_line_within_1_percent() {
+    // beta = pi: transverse motion only. Built with every chain the same way round, the
+    // solver drifted fig9e along the chains by 8 % of its speed at these substeps.
+    let s = run("fig9e", &[]);
+    assert!(s.v_y.abs() < 0.01 * s.v_x.abs(), "{s:?}");
+}
+
+#[test]
 fn sigma_flipped_fig9a_mirrors_within_5_percent() {
     let (a, b) = (run("fig9a", &[]), run("fig9a", &["sigma=1.5pi"]));
     let speed = a.v_x.hypot(a.v_y);

@@ -93,6 +93,25 @@ fn vector(a: [f64; 3]) -> Vector {
     Vector::new(a[0], a[1], a[2])
 }
 
+/// The order in which the JMs are built: chain by chain, every other chain of a direction
+/// from its far end (a boustrophedon). Rapier's Gauss-Seidel sweeps follow the build
+/// order, and a sweep that always runs the same way along the chains drifts the mesh that
+/// way; alternating the direction cancels most of it (docs/simulation.md, solver study).
+fn build_order(formation: &Formation) -> Vec<usize> {
+    let mut order = Vec::with_capacity(formation.jms().len());
+    let mut flip = [false, false];
+    for chain in formation.chains() {
+        let f = &mut flip[chain.direction as usize];
+        if *f {
+            order.extend(chain.jms.iter().rev());
+        } else {
+            order.extend(chain.jms.iter());
+        }
+        *f = !*f;
+    }
+    order
+}
+
 /// Builds the flat mesh of `formation` standing on the ground plane z = 0 of friction
 /// `friction`, hinges set up for `gait`.
 pub(super) fn build(
@@ -149,7 +168,8 @@ pub(super) fn build(
     let half_mass = 0.5 * m.jm_mass - 2.0 * HINGE_BODY_MASS;
     let mut hinges = Vec::new();
     let mut welds = Vec::new();
-    for (k, jm) in formation.jms().iter().enumerate() {
+    for k in build_order(formation) {
+        let jm = &formation.jms()[k];
         let active = gait.wave(k).is_some();
         let mut halves = Vec::new();
         for (end, cell) in [(0, jm.from), (1, jm.to)] {
@@ -238,5 +258,21 @@ pub(super) fn build(
         hinges,
         welds,
         ground,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_other_chain_is_built_from_its_far_end() {
+        let imc = Formation::imc();
+        let order = build_order(&imc);
+        // Y-chains (columns) Mjy1-2, Mjy3-4, Mjy5-6 then the X-chains (rows).
+        assert_eq!(order, vec![0, 1, 3, 2, 4, 5, 6, 7, 9, 8, 10, 11]);
+        let mut sorted = order.clone();
+        sorted.sort_unstable();
+        assert_eq!(sorted, (0..imc.jms().len()).collect::<Vec<_>>());
     }
 }

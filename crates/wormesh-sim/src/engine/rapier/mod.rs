@@ -8,7 +8,8 @@
 //! iterations. The gait's amplitudes
 //! ramp in over `ramp_cycles` from the flat mesh (servo drive; the firmware starts on its
 //! own). Contacts are recomputed at every step (no recycling: the robot's motions are
-//! millimetres, below rapier's recycling tolerance).
+//! millimetres, below rapier's recycling tolerance); speculative contacts within 2 mm,
+//! no continuous collision detection.
 
 mod drive;
 mod mesh;
@@ -167,6 +168,11 @@ impl<'a> Rapier<'a> {
         p.num_solver_iterations = (dt / config.substep).ceil().max(1.0) as usize;
         p.num_internal_pgs_iterations = config.iterations;
         p.contact_recycling = false;
+        // The robot moves well under a millimetre per step: speculative contacts within
+        // 2 mm (rapier's 2 cm default makes every JM link a contact candidate) and no
+        // continuous collision detection.
+        p.normalized_prediction_distance = 0.002;
+        p.max_ccd_substeps = 0;
         // The terrain's contact law as the ground contact's spring: natural frequency and
         // damping ratio of the robot's weight shared by the CMs' bottom corners.
         let law = terrain.contact();
