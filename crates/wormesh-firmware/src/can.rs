@@ -535,7 +535,8 @@ mod tests {
             let t = Message::Telemetry { jm: 3, node: 1, phi: [phi, -phi], duty: [duty, -duty] };
             let back = Message::decode(&t.encode().unwrap()).unwrap();
             if let Message::Telemetry { phi: p, duty: u, .. } = back {
-                prop_assert!((p[0] - phi).abs() <= 5e-4 && (u[1] + duty).abs() <= 4e-3);
+                // Half a milliradian of resolution, plus f32 rounding of the values.
+                prop_assert!((p[0] - phi).abs() <= 5e-4 + 1e-6 * phi.abs() && (u[1] + duty).abs() <= 4e-3);
             }
         }
     }
