@@ -8,7 +8,7 @@ use wormesh_core::kinematics::{predict, SideVelocityModel};
 use wormesh_core::trajectory::Trajectory;
 use wormesh_core::{Formation, Gait};
 use wormesh_sim::engine::rapier::{Drive, RapierConfig};
-use wormesh_sim::{BodyModel, Mode, SimConfig, Simulation, Terrain};
+use wormesh_sim::{Mode, SimConfig, Simulation, Terrain};
 
 /// A source of motion.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -137,13 +137,8 @@ pub fn run(
         }
         Source::Shape(_) | Source::Rapier(_) => {
             let config = source.config(cycles).unwrap_or_default();
-            let body;
-            let mut sim = if config.mode == Mode::Rapier {
-                Simulation::joint_level(formation, gait, terrain, config)?
-            } else {
-                body = BodyModel::build(formation, gait, config.shape_samples, config.harmonics);
-                Simulation::new(formation, gait, terrain, &body, config)?
-            };
+            let body = config.body_model(formation, gait);
+            let mut sim = Simulation::with(formation, gait, terrain, body.as_ref(), config)?;
             while !sim.done() {
                 sim.step()?;
             }

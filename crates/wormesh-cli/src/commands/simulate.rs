@@ -13,7 +13,7 @@ use std::sync::Arc;
 use std::time::Instant;
 use wormesh_core::analysis::summarize;
 use wormesh_sim::engine::rapier::{Drive, RapierConfig};
-use wormesh_sim::{BodyModel, Mode, SimConfig, Simulation};
+use wormesh_sim::{Mode, SimConfig, Simulation};
 
 /// Options of `wormesh simulate`.
 #[derive(Debug, clap::Args)]
@@ -106,12 +106,8 @@ pub fn run(args: &Args) -> Result<()> {
         },
         ..SimConfig::default()
     };
-    let model = (mode != Mode::Rapier)
-        .then(|| BodyModel::build(&formation, &gait, config.shape_samples, config.harmonics));
-    let mut sim = match &model {
-        Some(model) => Simulation::new(&formation, &gait, terrain.as_ref(), model, config)?,
-        None => Simulation::joint_level(&formation, &gait, terrain.as_ref(), config)?,
-    };
+    let model = config.body_model(&formation, &gait);
+    let mut sim = Simulation::with(&formation, &gait, terrain.as_ref(), model.as_ref(), config)?;
     let out = args
         .out
         .clone()

@@ -59,6 +59,15 @@ pub struct SimConfig {
     pub eps_min: f64,
 }
 
+impl SimConfig {
+    /// The body model this configuration needs for `gait` on `formation`: the shape-driven
+    /// modes' (solved once per gait), none for the joint-level engine.
+    pub fn body_model(&self, formation: &Formation, gait: &Gait) -> Option<BodyModel> {
+        (self.mode != Mode::Rapier)
+            .then(|| BodyModel::build(formation, gait, self.shape_samples, self.harmonics))
+    }
+}
+
 impl Default for SimConfig {
     fn default() -> Self {
         Self {
@@ -237,7 +246,7 @@ impl<'a> Simulation<'a> {
         model: &'a BodyModel,
         config: SimConfig,
     ) -> Result<Self, SimError> {
-        Self::build(formation, gait, terrain, Some(model), config)
+        Self::with(formation, gait, terrain, Some(model), config)
     }
 
     /// Sets up a run of the joint-level engine ([`Mode::Rapier`], whatever
@@ -252,10 +261,12 @@ impl<'a> Simulation<'a> {
             mode: Mode::Rapier,
             ..config
         };
-        Self::build(formation, gait, terrain, None, config)
+        Self::with(formation, gait, terrain, None, config)
     }
 
-    fn build(
+    /// Sets up a run in any mode, with the body model [`SimConfig::body_model`] gives
+    /// (None for [`Mode::Rapier`]).
+    pub fn with(
         formation: &'a Formation,
         gait: &'a Gait,
         terrain: &'a dyn Terrain,

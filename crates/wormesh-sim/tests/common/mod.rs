@@ -6,7 +6,7 @@
 use wormesh_core::analysis::{summarize, MotionSummary};
 use wormesh_core::trajectory::Trajectory;
 use wormesh_core::{Formation, Gait, GaitSpec};
-use wormesh_sim::{BodyModel, Mode, SimConfig, Simulation, TerrainSpec};
+use wormesh_sim::{SimConfig, Simulation, TerrainSpec};
 
 /// A run of a preset with `NAME=VALUE` settings.
 pub type Run<'a> = &'a dyn Fn(&str, &[&str]) -> MotionSummary;
@@ -28,13 +28,8 @@ pub fn run_config(
     let f = Formation::imc();
     let g = Gait::resolve(spec, &f).unwrap();
     let terrain = terrain.build().unwrap();
-    let model;
-    let mut sim = if config.mode == Mode::Rapier {
-        Simulation::joint_level(&f, &g, terrain.as_ref(), config).unwrap()
-    } else {
-        model = BodyModel::build(&f, &g, 64, 20);
-        Simulation::new(&f, &g, terrain.as_ref(), &model, config).unwrap()
-    };
+    let model = config.body_model(&f, &g);
+    let mut sim = Simulation::with(&f, &g, terrain.as_ref(), model.as_ref(), config).unwrap();
     while !sim.done() {
         sim.step().unwrap();
     }

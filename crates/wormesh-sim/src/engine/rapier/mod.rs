@@ -30,7 +30,8 @@ pub struct RapierConfig {
     /// Servos or the firmware nodes.
     pub drive: Drive,
     /// Longest solver substep, s: each step is split into whole substeps no longer than
-    /// this (1/240 s keeps the mesh's mirror symmetry to about 2 %: docs/simulation.md).
+    /// this (1/240 s keeps the solver's drift of the mirror-symmetric mesh under 1 % of
+    /// its speed: docs/simulation.md).
     pub substep: f64,
     /// Gauss-Seidel iterations per substep.
     pub iterations: usize,
