@@ -29,7 +29,7 @@ enum Command {
     Presets,
     /// Solve the mesh shape (closed loops) of a gait over one cycle.
     Shape(commands::shape::Args),
-    /// Simulate a gait with ground contact (the shape-driven engine).
+    /// Simulate a gait with ground contact (the shape-driven or the joint-level rapier engine).
     Simulate(commands::simulate::Args),
     /// Run every paper case, check the claims C1-C7, write report.md and plots.
     Reproduce(commands::reproduce::Args),
