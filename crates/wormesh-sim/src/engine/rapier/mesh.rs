@@ -13,16 +13,13 @@ use wormesh_core::formation::{Direction, HingeKind};
 use wormesh_core::gait::JointTargets;
 use wormesh_core::{Formation, Gait};
 
-/// Mass of each of the two small bodies between the hinges of a JM end, kg (taken from
-/// the JM's mass).
-const HINGE_BODY_MASS: f64 = 0.005;
-/// Radius of gyration of those bodies, m.
-const HINGE_BODY_RADIUS: f64 = 0.005;
+/// Stiffness of the stops of the spring hinges, N m/rad.
+const STOP_STIFFNESS: f64 = 300.0;
 
-/// One hinge of the mesh.
+/// One hinge of the mesh: an axis of the ball joint at a JM end.
 #[derive(Debug, Clone)]
 pub(super) struct Hinge {
-    /// Its multibody joint.
+    /// The multibody joint of its JM end (shared by the end's three hinges).
     pub handle: MultibodyJointHandle,
     /// The JM it belongs to.
     pub jm: usize,
@@ -35,28 +32,73 @@ pub(super) struct Hinge {
     pub stiffness: f64,
     /// Motor damping, N m s/rad.
     pub damping: f64,
+    /// The end's roll, yaw and pitch axes in the CM's frame, in the order they act.
+    axes: [Vector; 3],
+    /// Which of them this hinge is.
+    index: usize,
+    /// The index of the ball joint's axis it acts on and the hinge axis's sign along it.
+    motor: (usize, f64),
+    /// Its stop, rad (springs only).
+    limit: Option<f64>,
+}
+
+/// The angles (a1, a2, a3) of `rot` = R(axes[0], a1) R(axes[1], a2) R(axes[2], a3) for
+/// three orthogonal unit axes, rad.
+fn angles(rot: Rotation, axes: &[Vector; 3]) -> [f64; 3] {
+    let b = Matrix::from_cols(axes[0], axes[1], axes[2]);
+    let r = b.transpose() * Matrix::from_quat(rot) * b;
+    // In the axes' basis r = Rx(a1) Ry(a2) Rz(a3), angles negated if the basis is
+    // left-handed.
+    let s = b.determinant().signum();
+    let (c0, c1, c2) = (r.x_axis, r.y_axis, r.z_axis);
+    let a2 = c2.x.clamp(-1.0, 1.0).asin();
+    let a1 = (-c2.y).atan2(c2.z);
+    let a3 = (-c1.x).atan2(c0.x);
+    [s * a1, s * a2, s * a3]
 }
 
 impl Hinge {
-    /// Angle and rate of the hinge in `world`, rad and rad/s.
+    fn angle(&self, joint: &MultibodyJoint) -> f64 {
+        angles(joint.joint_rot(), &self.axes)[self.index]
+    }
+
+    /// Angle and rate of the hinge in `world`, rad and rad/s (the rate: the end's
+    /// relative angular velocity along the hinge's axis).
     pub fn state(&self, world: &PhysicsWorld) -> Option<(f64, f64)> {
         let (mb, link) = world.multibody_joints.get(self.handle)?;
         let l = mb.link(link)?;
-        let rate = mb.joint_velocity(l).iter().next().copied()?;
-        Some((l.joint().coords()[3], rate))
+        let (k, sign) = self.motor;
+        let rate = mb.joint_velocity(l).get(k).copied()?;
+        Some((self.angle(l.joint()), sign * rate))
     }
 
-    /// Sets the hinge's motor in `world`: angle `target` rad, rate `rate` rad/s.
+    /// Drives the hinge in `world` towards angle `target` rad at rate `rate` rad/s: a
+    /// spring of `stiffness` and `damping` (servo or passive spring) integrated
+    /// implicitly in the multibody's dynamics (no constraint row). The ball joint's
+    /// coordinates integrate its angular velocity and drift from the hinge angles, so
+    /// the spring's rest is the current coordinate plus the angle's error; the damping
+    /// acts on the joint's rate, so the rest leads by `damping / stiffness * rate`.
     pub fn set_motor(&self, world: &mut PhysicsWorld, target: f64, rate: f64) {
-        if let Some(l) = world
+        let Some(l) = world
             .multibody_joints
             .get_mut(self.handle)
             .and_then(|(mb, link)| mb.link_mut(link))
-        {
-            l.joint
-                .data
-                .set_motor(JointAxis::AngX, target, rate, self.stiffness, self.damping);
+        else {
+            return;
+        };
+        let (k, sign) = self.motor;
+        let angle = self.angle(&l.joint);
+        let offset = l.joint.coords()[3 + k] - sign * angle;
+        let lead = self.damping / self.stiffness * rate;
+        let (mut stiffness, mut rest) = (self.stiffness, target + lead);
+        // Past its stop, a spring hinge also meets the stop's spring, whose rest is the
+        // stop: a soft stop without a constraint row.
+        if let Some(limit) = self.limit.filter(|&limit| angle.abs() > limit) {
+            let stop = limit.copysign(angle);
+            rest = (stiffness * rest + STOP_STIFFNESS * stop) / (stiffness + STOP_STIFFNESS);
+            stiffness += STOP_STIFFNESS;
         }
+        l.joint.set_spring(3 + k, stiffness, offset + sign * rest);
     }
 
     /// The gait's angle of this hinge at time `t` s, rad (springs: 0).
@@ -134,24 +176,14 @@ pub(super) fn build(
         ground_body,
         &mut world.bodies,
     );
-    let body = |world: &mut PhysicsWorld, at: Vector, collider: Option<ColliderBuilder>| {
-        let mut b = RigidBodyBuilder::dynamic().translation(at).can_sleep(false);
-        if collider.is_none() {
-            let i = 0.4 * HINGE_BODY_MASS * HINGE_BODY_RADIUS * HINGE_BODY_RADIUS;
-            b = b.additional_mass_properties(MassProperties::new(
-                Vector::ZERO,
-                HINGE_BODY_MASS,
-                Vector::splat(i),
-            ));
-        }
+    let body = |world: &mut PhysicsWorld, at: Vector, collider: ColliderBuilder| {
+        let b = RigidBodyBuilder::dynamic().translation(at).can_sleep(false);
         let handle = world.bodies.insert(b);
-        if let Some(c) = collider {
-            world.colliders.insert_with_parent(
-                c.friction(friction).collision_groups(robot),
-                handle,
-                &mut world.bodies,
-            );
-        }
+        world.colliders.insert_with_parent(
+            collider.friction(friction).collision_groups(robot),
+            handle,
+            &mut world.bodies,
+        );
         handle
     };
     let z0 = 0.5 * h;
@@ -162,22 +194,20 @@ pub(super) fn build(
     let cms: Vec<RigidBodyHandle> = (0..formation.cells().len())
         .map(|c| {
             let cube = ColliderBuilder::cuboid(0.5 * h, 0.5 * h, 0.5 * h).mass(m.cm_mass);
-            body(world, centre(c), Some(cube))
+            body(world, centre(c), cube)
         })
         .collect();
-    let half_mass = 0.5 * m.jm_mass - 2.0 * HINGE_BODY_MASS;
+    let half_mass = 0.5 * m.jm_mass;
     let mut hinges = Vec::new();
     let mut welds = Vec::new();
-    for k in build_order(formation) {
-        let jm = &formation.jms()[k];
-        let active = gait.wave(k).is_some();
+    for jm_index in build_order(formation) {
+        let jm = &formation.jms()[jm_index];
+        let active = gait.wave(jm_index).is_some();
         let mut halves = Vec::new();
         for (end, cell) in [(0, jm.from), (1, jm.to)] {
             let reversed = end == 1;
             let d = vector(jm.direction.unit()) * if reversed { -1.0 } else { 1.0 };
             let hinge_at = centre(cell) + d * (0.5 * h);
-            let b1 = body(world, hinge_at, None);
-            let b2 = body(world, hinge_at, None);
             let e = 0.25 * l;
             let size = |along: f64, across: f64| match jm.direction {
                 Direction::X => (along, across, across),
@@ -187,58 +217,49 @@ pub(super) fn build(
             let half = body(
                 world,
                 hinge_at + d * e,
-                Some(ColliderBuilder::cuboid(sx, sy, sz).mass(half_mass)),
+                ColliderBuilder::cuboid(sx, sy, sz).mass(half_mass),
             );
-            let chain = [
-                (cms[cell], b1, d * (0.5 * h), Vector::ZERO),
-                (b1, b2, Vector::ZERO, Vector::ZERO),
-                (b2, half, Vector::ZERO, -d * e),
-            ];
-            for (spec, (parent, child, a1, a2)) in jm.end_hinges(end, reversed).iter().zip(chain) {
-                let (driven, limit, (stiffness, damping)) = match spec.kind {
+            let joint = SphericalJointBuilder::new()
+                .local_anchor1(d * (0.5 * h))
+                .local_anchor2(-d * e);
+            // The child is new and free, so the insertion cannot fail: it joins the CM's
+            // multibody.
+            let Some(handle) = world.multibody_joints.insert(cms[cell], half, joint, true) else {
+                continue;
+            };
+            let specs = jm.end_hinges(end, reversed);
+            let axes = specs.clone().map(|s| vector(s.axis));
+            for (index, spec) in specs.iter().enumerate() {
+                // Stops on the springs only: the servos' targets are checked against
+                // their range when the gait is read.
+                let (limit, (stiffness, damping)) = match spec.kind {
                     HingeKind::Roll => (
-                        false,
-                        m.roll_limit,
+                        Some(m.roll_limit),
                         (m.roll_stiffness, config.passive_damping),
                     ),
                     HingeKind::Yaw if !active => (
-                        false,
-                        m.yaw_limit,
+                        Some(m.yaw_limit),
                         (m.yaw_hold_stiffness, config.passive_damping),
                     ),
-                    HingeKind::Yaw => (
-                        true,
-                        m.yaw_limit,
-                        (config.servo_stiffness, config.servo_damping),
-                    ),
-                    HingeKind::Pitch => (
-                        true,
-                        m.pitch_limit,
-                        (config.servo_stiffness, config.servo_damping),
-                    ),
+                    HingeKind::Yaw | HingeKind::Pitch => {
+                        (None, (config.servo_stiffness, config.servo_damping))
+                    }
                 };
-                let mut joint = RevoluteJointBuilder::new(vector(spec.axis))
-                    .local_anchor1(a1)
-                    .local_anchor2(a2)
-                    .motor_model(MotorModel::ForceBased)
-                    .motor_position(0.0, stiffness, damping);
-                // Stops on the springs; the servos' targets are within their range (the
-                // gait is checked against it), and each limit costs a constraint row.
-                if !driven {
-                    joint = joint.limits([-limit, limit]);
-                }
-                // The child is new and free, so the insertion cannot fail: it joins the
-                // CM's multibody.
-                if let Some(handle) = world.multibody_joints.insert(parent, child, joint, true) {
-                    hinges.push(Hinge {
-                        handle,
-                        jm: k,
-                        kind: spec.kind,
-                        driven,
-                        stiffness,
-                        damping,
-                    });
-                }
+                let k = (0..3)
+                    .max_by(|&i, &j| spec.axis[i].abs().total_cmp(&spec.axis[j].abs()))
+                    .unwrap_or(0);
+                hinges.push(Hinge {
+                    handle,
+                    jm: jm_index,
+                    kind: spec.kind,
+                    driven: limit.is_none(),
+                    stiffness,
+                    damping,
+                    axes,
+                    index,
+                    motor: (k, spec.axis[k].signum()),
+                    limit,
+                });
             }
             halves.push((half, d * e));
         }
@@ -253,6 +274,7 @@ pub(super) fn build(
             anchors: [halves[0].1, halves[1].1],
         });
     }
+    set_damping(world, &hinges);
     Mesh {
         cms,
         hinges,
@@ -261,9 +283,49 @@ pub(super) fn build(
     }
 }
 
+/// Each hinge's damping on its degree of freedom, implicit in the multibody's dynamics
+/// (rapier's default is 0.1 N m s/rad on every angular one, the CMs' free rotations
+/// included; those get none).
+fn set_damping(world: &mut PhysicsWorld, hinges: &[Hinge]) {
+    for h in hinges {
+        if let Some((mb, link)) = world.multibody_joints.get_mut(h.handle) {
+            let Some(at) = mb.link(link).map(|l| l.assembly_id() + h.motor.0) else {
+                continue;
+            };
+            let damping = mb.damping_mut();
+            damping.rows_mut(0, 6).fill(0.0);
+            damping[at] = h.damping;
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn ball_joint_angles_are_the_hinge_angles() {
+        // R(roll) R(yaw) R(pitch) about each end's axes, both directions and both ends
+        // (the reversed ends' axes are negated), decomposed back.
+        let imc = Formation::imc();
+        for jm in [&imc.jms()[0], &imc.jms()[11]] {
+            for end in [0, 1] {
+                let axes = jm.end_hinges(end, end == 1).map(|s| vector(s.axis));
+                let a = [0.3, -0.5, 0.7];
+                let rot = Rotation::from_axis_angle(axes[0], a[0])
+                    * Rotation::from_axis_angle(axes[1], a[1])
+                    * Rotation::from_axis_angle(axes[2], a[2]);
+                let b = angles(rot, &axes);
+                for i in 0..3 {
+                    assert!(
+                        (a[i] - b[i]).abs() < 1e-12,
+                        "{:?}: {a:?} vs {b:?}",
+                        jm.direction
+                    );
+                }
+            }
+        }
+    }
 
     #[test]
     fn every_other_chain_is_built_from_its_far_end() {

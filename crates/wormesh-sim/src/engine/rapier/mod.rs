@@ -58,7 +58,7 @@ impl Default for RapierConfig {
             iterations: 8,
             servo_stiffness: 300.0,
             servo_damping: 3.0,
-            passive_damping: 0.05,
+            passive_damping: 0.15,
             ramp_cycles: 0.5,
             bus: BusConfig::default(),
             motor: MotorParams::default(),
@@ -409,5 +409,53 @@ impl Engine for Rapier<'_> {
             loop_gap_rms: self.gap.rms(),
             loop_gap_max: self.gap.max,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::TerrainSpec;
+    use wormesh_core::formation::HingeKind;
+
+    /// The largest roll angle over `steps` steps of table4 (the most loaded gait), rad.
+    fn largest_roll(formation: &Formation, steps: usize) -> f64 {
+        let gait = Gait::preset("table4", formation).unwrap();
+        let ground = TerrainSpec::default().build().unwrap();
+        let config = RapierConfig::default();
+        let dt = config.default_dt(gait.period());
+        let mut engine = Rapier::new(formation, &gait, ground.as_ref(), &config, dt).unwrap();
+        engine.start().unwrap();
+        let mut stats = ContactStats::default();
+        let mut largest: f64 = 0.0;
+        for i in 0..steps {
+            engine.step(i as f64 * dt, dt, &mut stats).unwrap();
+            for h in engine
+                .mesh
+                .hinges
+                .iter()
+                .filter(|h| h.kind == HingeKind::Roll)
+            {
+                largest = largest.max(h.state(&engine.world).unwrap().0.abs());
+            }
+        }
+        largest
+    }
+
+    #[test]
+    fn roll_stops_hold_the_passive_rolls() {
+        // The stops are stiff springs met once passed (checked at every step): a stop at
+        // a third of the free roll holds the rolls within a degree past it.
+        let mut formation = Formation::imc();
+        let steps = 240;
+        let free = largest_roll(&formation, steps);
+        assert!(free > 0.05, "free roll {free} rad");
+        let stop = free / 3.0;
+        formation.morphology.roll_limit = stop;
+        let held = largest_roll(&formation, steps);
+        assert!(
+            held > stop && held < stop + 1f64.to_radians(),
+            "held {held} rad, stop {stop} rad"
+        );
     }
 }
