@@ -4,7 +4,8 @@
 //!     cargo run --release -p wormesh-sim --example joint_level -- fig9a [servo|firmware] [NAME=VALUE ...]
 //!
 //! Solver studies (docs/simulation.md) through the environment: `WM_SUBSTEP` (s),
-//! `WM_ITERATIONS`, `WM_DT` (s), `WM_DAMPING` (N s/m), `WM_STIFFNESS` (N/mm).
+//! `WM_ITERATIONS`, `WM_DT` (s), `WM_DAMPING` (N s/m), `WM_STIFFNESS` (N/mm),
+//! `WM_PASSIVE_DAMPING` (N m s/rad).
 
 use wormesh_core::analysis::summarize;
 use wormesh_core::{Formation, Gait};
@@ -43,6 +44,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             drive,
             substep: env("WM_SUBSTEP").unwrap_or(defaults.substep),
             iterations: env("WM_ITERATIONS").map_or(defaults.iterations, |v| v as usize),
+            passive_damping: env("WM_PASSIVE_DAMPING").unwrap_or(defaults.passive_damping),
             ..defaults
         },
         dt: env("WM_DT"),

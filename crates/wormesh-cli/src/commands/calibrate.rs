@@ -33,7 +33,7 @@ pub struct ModelArgs {
     /// A formation: `imc` (default), `wormesh2-prototype` or a TOML file.
     #[arg(long, short = 'f')]
     pub formation: Option<String>,
-    /// `shape` (quasi-static) or `shape-inertial`.
+    /// `shape` (quasi-static), `shape-inertial`, `rapier` or `rapier-firmware`.
     #[arg(long, default_value = "shape")]
     pub engine: String,
     /// Cycles per gait (the first left out).
@@ -80,7 +80,7 @@ fn model(args: &ModelArgs) -> Result<()> {
     let start = std::time::Instant::now();
     let source = Source::parse(&args.engine)?;
     if source == Source::Kinematics {
-        bail!("`--engine kinematics`: calibrate against an engine (`shape` or `shape-inertial`)");
+        bail!("`--engine kinematics`: calibrate against an engine (`shape`, `shape-inertial`, `rapier` or `rapier-firmware`)");
     }
     let formation = load_formation(args.formation.as_deref())?;
     let terrain = TerrainSpec::default().build()?;

@@ -1,11 +1,14 @@
 //! The mesh in rapier3d: bodies, hinges and the loop-closing welds.
 //!
 //! Each CM is the root of its own multibody (reduced coordinates), which holds the near
-//! half of every JM at that CM: the passive roll hinge, the universal joint's yaw and
-//! pitch hinges (the exported MJCF's layout, [`wormesh_core::formation::EndHinge`]), then
-//! half of the JM link. The two halves of a JM are welded at its middle by an impulse
-//! joint; these welds close the mesh's loops. Small multibodies keep the mass matrices
-//! cheap (their cost grows with the cube of the degrees of freedom).
+//! half of every JM at that CM, joined to it by one ball joint whose three axes are the
+//! end's passive roll hinge and the universal joint's yaw and pitch hinges, in that
+//! order ([`wormesh_core::formation::EndHinge`], the exported MJCF's three hinges). The
+//! hinge angles are the roll-yaw-pitch angles of the ball's rotation. The two halves of
+//! a JM are welded at its middle by an impulse joint; these welds close the mesh's
+//! loops. Small multibodies with few links keep the mass matrices cheap: rapier's
+//! dense mass matrix costs each link the square of the multibody's degrees of freedom,
+//! and a ball joint is one link where three hinges are three.
 
 use super::RapierConfig;
 use rapier3d_f64::prelude::*;
@@ -28,9 +31,9 @@ pub(super) struct Hinge {
     /// Whether it follows the gait (pitch and yaw of an active JM, pitch of an inactive
     /// one held at zero) rather than being a spring (rolls, inactive yaw).
     pub driven: bool,
-    /// Motor stiffness, N m/rad.
+    /// Stiffness of its servo or spring, N m/rad (positive: the specs' ranges).
     pub stiffness: f64,
-    /// Motor damping, N m s/rad.
+    /// Its damping, N m s/rad.
     pub damping: f64,
     /// The end's roll, yaw and pitch axes in the CM's frame, in the order they act.
     axes: [Vector; 3],
