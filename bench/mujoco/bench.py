@@ -34,10 +34,10 @@ def main():
             subprocess.run([binary, "export", "mjcf", "--gait", gait, "-o", xml], check=True, capture_output=True)
             summary, errors, wall, sim, warnings = wm_mujoco.run(xml, xml[:-4] + ".targets.csv", cycles, GAIT_ANGLE.get(gait, 0.0))
             rows.append((gait, "MuJoCo (1 ms, implicitfast)", summary, sim / wall, warnings))
-            for mode in ["quasi-static", "inertial"]:
-                out = os.path.join(work, gait + "-" + mode)
-                j = wormesh(binary, ["simulate", "--gait", gait, "--mode", mode, "--cycles", str(cycles), "--json", "--out", out])
-                rows.append((gait, f"wormesh shape, {mode}", j, j["sim_s"] / j["wall_s"], {}))
+            for engine in ["shape", "shape-inertial"]:
+                out = os.path.join(work, gait + "-" + engine)
+                j = wormesh(binary, ["simulate", "--gait", gait, "--engine", engine, "--cycles", str(cycles), "--json", "--out", out])
+                rows.append((gait, f"wormesh {engine}", j, j["sim_s"] / j["wall_s"], {}))
     print(f"{'gait':8} {'engine':30} {'v_x':>8} {'v_y':>8} {'deg/cyc':>9} {'RTF':>9} {'vs MuJoCo':>10}")
     base = {}
     for gait, engine, s, rtf, warn in rows:

@@ -1,16 +1,14 @@
-//! `wormesh`: the command-line program of the wormesh toolkit.
+//! `wormesh`: the command-line program of the wormesh toolkit. It parses, calls the
+//! library crates and prints; the work is in `wormesh-study` (docs/architecture.md).
 
+mod args;
 mod commands;
-mod export;
-mod input;
-mod output;
-mod plot;
-mod runner;
+mod progress;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
-/// Flatworm-like mesh robots (WORMESH-II): formations, gaits, kinematics.
+/// Flatworm-like mesh robots (WORMESH-II): formations, gaits, kinematics, simulation.
 #[derive(Debug, Parser)]
 #[command(name = "wormesh", version, about, long_about = None)]
 struct Cli {
@@ -22,7 +20,7 @@ struct Cli {
 enum Command {
     /// Predict a gait's motion with the locomotion kinematics (Eqs. 2-9).
     Predict(commands::predict::Args),
-    /// Gaits: show one as the paper's per-JM tables.
+    /// Gaits: show one as the paper's per-JM tables, or write its joint targets.
     #[command(subcommand)]
     Gait(commands::gait::GaitCommand),
     /// List the gait presets (the paper's gaits).
@@ -35,7 +33,7 @@ enum Command {
     Reproduce(commands::reproduce::Args),
     /// Sweep a grid of gait parameters in parallel; CSV and a Fig. 9f-style map.
     Sweep(commands::sweep::Args),
-    /// Calibrate the kinematic model to the engine, or the engine to the prototype.
+    /// Calibrate the kinematic model to an engine, or the engine to the prototype.
     #[command(subcommand)]
     Calibrate(commands::calibrate::CalibrateCommand),
     /// Export the robot to MuJoCo (MJCF) or URDF.
@@ -51,12 +49,12 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Predict(args) => commands::predict::run(&args),
         Command::Gait(cmd) => commands::gait::run(&cmd),
-        Command::Presets => commands::presets::run(),
+        Command::Presets => commands::gait::presets(),
         Command::Shape(args) => commands::shape::run(&args),
         Command::Simulate(args) => commands::simulate::run(&args),
-        Command::Reproduce(args) => commands::reproduce::run_reproduce(&args),
-        Command::Sweep(args) => commands::sweep::run_sweep(&args),
-        Command::Calibrate(cmd) => commands::calibrate::run_calibrate(&cmd),
+        Command::Reproduce(args) => commands::reproduce::run(&args),
+        Command::Sweep(args) => commands::sweep::run(&args),
+        Command::Calibrate(cmd) => commands::calibrate::run(&cmd),
         Command::Export(cmd) => commands::export::run(&cmd),
         Command::Robot(cmd) => commands::robot::run(&cmd),
     };

@@ -1,4 +1,4 @@
-//! `wormesh predict` against the paper's claims (DESIGN.md section 5) through the CLI.
+//! `wormesh predict` through the CLI: its JSON keys and figures, calibrated models.
 
 mod common;
 use common::*;

@@ -56,8 +56,8 @@ fn rapier_engine_writes_the_same_outputs_and_its_joint_figures() {
         assert!(v.get(key).is_some(), "missing {key} in {v}");
     }
     assert_eq!(v["engine"], "rapier");
-    assert_eq!(v["mode"], "joint-level");
     assert_eq!(v["drive"], "servo");
+    assert_eq!(num(&v["engine_settings"], "substep_s"), 1.0 / 240.0);
     // Fig. 9a: towards -x and +y (sigma = 0.5 pi, beta = 1.5 pi), as the shape engine.
     assert!(
         num(&v, "v_x_mm_s") < 0.0 && num(&v, "v_y_mm_s") > 0.0,
@@ -76,15 +76,20 @@ fn rapier_engine_writes_the_same_outputs_and_its_joint_figures() {
 fn firmware_drive_moves_table3_within_20_percent_of_the_servos() {
     let dir = scratch("sim-firmware");
     let run = |extra: &[&str]| {
-        let mut a = vec![
-            "simulate", "--gait", "table3", "--engine", "rapier", "--cycles", "3", "--json",
-        ];
+        let mut a = vec!["simulate", "--gait", "table3", "--cycles", "3", "--json"];
         a.extend_from_slice(extra);
         json(&dir, &a)
     };
-    let firmware = run(&["--drive", "firmware", "--out", "f"]);
+    let firmware = run(&["--engine", "rapier-firmware", "--out", "f"]);
     // The servos on the joint angles the mechanism makes of the same motor wave.
-    let servo = run(&["--set", "mechanism=ideal", "--out", "s"]);
+    let servo = run(&[
+        "--engine",
+        "rapier",
+        "--set",
+        "mechanism=ideal",
+        "--out",
+        "s",
+    ]);
     assert_eq!(firmware["drive"], "firmware");
     let v = |j: &serde_json::Value| [num(j, "v_x_mm_s"), num(j, "v_y_mm_s")];
     let (f, s) = (v(&firmware), v(&servo));
@@ -131,42 +136,37 @@ fn inertial_mode_runs_the_fast_steering_gait() {
     let v = json(
         &dir,
         &[
-            "simulate", "--gait", "table4", "--mode", "inertial", "--cycles", "2", "--json",
+            "simulate",
+            "--gait",
+            "table4",
+            "--engine",
+            "shape-inertial",
+            "--cycles",
+            "2",
+            "--json",
         ],
     );
-    assert_eq!(v["mode"], "inertial");
+    assert_eq!(v["engine"], "shape-inertial");
     assert!(num(&v, "heading_deg_per_cycle").abs() > 1.0, "{v}");
 }
 
 #[test]
-fn bad_engine_mode_dt_and_terrain_are_errors() {
+fn bad_engine_dt_solver_and_terrain_are_errors() {
     let dir = scratch("sim-errors");
     let err = failure(&dir, &["simulate", "--gait", "fig9a", "--engine", "bullet"]);
-    assert!(err.contains("bullet") && err.contains("shape"), "{err}");
-    let err = failure(&dir, &["simulate", "--gait", "fig9a", "--mode", "fast"]);
     assert!(
-        err.contains("fast") && err.contains("quasi-static"),
+        err.contains("bullet") && err.contains("shape-inertial") && err.contains("rapier-firmware"),
         "{err}"
     );
     let err = failure(&dir, &["simulate", "--gait", "fig9a", "--dt", "2"]);
     assert!(err.contains("dt") && err.contains("0.5000"), "{err}");
     let err = failure(
         &dir,
-        &[
-            "simulate", "--gait", "fig9a", "--engine", "rapier", "--mode", "inertial",
-        ],
+        &["simulate", "--gait", "fig9a", "--engine", "kinematics"],
     );
-    assert!(
-        err.contains("--mode inertial") && err.contains("--drive"),
-        "{err}"
-    );
-    let err = failure(
-        &dir,
-        &["simulate", "--gait", "fig9a", "--drive", "firmware"],
-    );
+    assert!(err.contains("wormesh predict"), "{err}");
+    let err = failure(&dir, &["simulate", "--gait", "fig9a", "--iterations", "4"]);
     assert!(err.contains("--engine rapier"), "{err}");
-    let err = failure(&dir, &["simulate", "--gait", "fig9a", "--drive", "warp"]);
-    assert!(err.contains("warp") && err.contains("servo"), "{err}");
     let err = failure(
         &dir,
         &[
@@ -224,7 +224,15 @@ fn ctrl_c_keeps_the_finished_rows() {
     let dir = scratch("sim-ctrlc");
     let child = Command::new(env!("CARGO_BIN_EXE_wormesh"))
         .args([
-            "simulate", "--gait", "fig9a", "--mode", "inertial", "--cycles", "2000", "--out", "o",
+            "simulate",
+            "--gait",
+            "fig9a",
+            "--engine",
+            "shape-inertial",
+            "--cycles",
+            "2000",
+            "--out",
+            "o",
         ])
         .current_dir(&dir)
         .stdout(Stdio::piped())

@@ -1,6 +1,7 @@
 //! Analysis of trajectories, shared by every source of motion: mean body velocity in the
 //! gait frame, heading rate, turning radius, per-cycle displacement of each CM.
 
+use crate::formation::{ChainEnd, Direction, Formation};
 use crate::trajectory::Trajectory;
 
 /// The motion of a trajectory over whole wave cycles, SI.
@@ -23,6 +24,32 @@ pub struct MotionSummary {
     pub window: (f64, f64),
     /// Whole cycles analysed.
     pub cycles: usize,
+}
+
+impl MotionSummary {
+    /// The mean per-cycle travel of one body, m (None for a body not in the trajectory).
+    pub fn travel(&self, body: &str) -> Option<f64> {
+        self.per_cycle_displacement
+            .iter()
+            .find(|(n, _)| n == body)
+            .map(|p| p.1)
+    }
+
+    /// Mean per-cycle travel of the first and of the last chain ends (Fig. 7: P1, P3, P5
+    /// and P2, P4, P6) of the chains along `active`, m.
+    pub fn chain_end_travel(&self, formation: &Formation, active: Direction) -> [f64; 2] {
+        let grounding = formation.grounding(active);
+        let mean = |end: ChainEnd| {
+            let v: Vec<f64> = grounding
+                .points
+                .iter()
+                .filter(|p| p.end == end)
+                .filter_map(|p| self.travel(&formation.cells()[p.cell].name()))
+                .collect();
+            v.iter().sum::<f64>() / v.len().max(1) as f64
+        };
+        [mean(ChainEnd::First), mean(ChainEnd::Last)]
+    }
 }
 
 /// Linear interpolation of body `b`'s position at time `t` (clamped to the samples).

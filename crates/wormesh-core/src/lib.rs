@@ -26,10 +26,15 @@ pub mod angle;
 pub mod error;
 pub mod formation;
 pub mod gait;
+pub mod kinematics;
+pub mod schedule;
 pub mod shape;
+pub mod trajectory;
 
 pub use error::SpecError;
 pub use formation::{Direction, Formation};
 pub use gait::{Gait, GaitSpec};
-pub mod kinematics;
-pub mod trajectory;
+pub use schedule::{GaitSchedule, GaitSequence};
+
+/// Standard gravity, m/s^2: the one value every engine uses.
+pub const GRAVITY: f64 = 9.81;

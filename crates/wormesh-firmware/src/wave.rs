@@ -1,4 +1,4 @@
-//! The motor-level wave of one JM (the two-motor mechanism, DESIGN.md section 3):
+//! The motor-level wave of one JM (the two-motor mechanism, docs/model.md, "3. The joint mechanism"):
 //! phi_1 = A_m sin(theta + psi), phi_2 = A_m sin(theta + psi + Delta), with the wave phase
 //! theta = w t kept by the node and locked to the bus master.
 

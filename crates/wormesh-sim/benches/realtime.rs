@@ -1,67 +1,53 @@
 //! Real-time factor of the engines on the 3x3 composition (fig9a, one thread): one wave
 //! cycle (4 s simulated) per iteration, both shape-engine modes and the joint-level
 //! (rapier) engine with servos and with the firmware drive, and the one-off body model
-//! (mesh shape over a cycle, Fourier fit).
+//! (mesh shape over a cycle, Fourier fit). The set-up of each run (the body model, the
+//! rapier world) is outside the timed cycle.
 
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 use wormesh_core::{Formation, Gait};
-use wormesh_sim::engine::rapier::{Drive, RapierConfig};
-use wormesh_sim::{BodyModel, Mode, SimConfig, Simulation, TerrainSpec};
+use wormesh_sim::engine::rapier::Drive;
+use wormesh_sim::{BodyModel, EngineConfig, RunConfig, Simulation, Terrain, TerrainSpec};
+
+fn one_cycle(c: &mut Criterion, name: &str, f: &Formation, g: &Gait, t: &Terrain, e: EngineConfig) {
+    let run = RunConfig {
+        cycles: 1.0,
+        dt: None,
+    };
+    c.bench_function(name, |b| {
+        b.iter_batched(
+            || Simulation::new(f, Box::new(g.clone()), t, &e, run).expect("setup"),
+            |mut sim| {
+                sim.run(|_| true).expect("stable");
+                sim
+            },
+            BatchSize::PerIteration,
+        )
+    });
+}
 
 fn bench(c: &mut Criterion) {
     let f = Formation::imc();
     let terrain = TerrainSpec::default().build().expect("default terrain");
     for name in ["fig9a", "table3"] {
         let g = Gait::preset(name, &f).expect("preset");
-        let model = BodyModel::build(&f, &g, 64, 20);
         c.bench_function(&format!("body_model_{name}_64_samples"), |b| {
             b.iter(|| BodyModel::build(&f, &g, 64, 20))
         });
-        for mode in [Mode::QuasiStatic, Mode::Inertial] {
-            if name == "table3" && mode == Mode::Inertial {
-                continue; // 80 000 steps a cycle at 0.5 ms: measured on fig9a only.
-            }
-            let config = SimConfig {
-                mode,
-                cycles: 1.0,
-                ..SimConfig::default()
-            };
-            c.bench_function(&format!("simulate_one_cycle_{name}_{}", mode.name()), |b| {
-                b.iter(|| {
-                    let mut sim = Simulation::new(&f, &g, terrain.as_ref(), &model, config.clone())
-                        .expect("setup");
-                    while !sim.done() {
-                        sim.step().expect("stable");
-                    }
-                    sim.time()
-                })
-            });
+        let mut engines = vec![("quasi-static", EngineConfig::default())];
+        // 80 000 steps a cycle at 0.5 ms: the inertial mode is measured on fig9a only.
+        if name == "fig9a" {
+            engines.push(("inertial", EngineConfig::inertial()));
+        }
+        for (mode, engine) in engines {
+            let id = format!("simulate_one_cycle_{name}_{mode}");
+            one_cycle(c, &id, &f, &g, &terrain, engine);
         }
     }
     let g = Gait::preset("fig9a", &f).expect("preset");
     for drive in [Drive::Servo, Drive::Firmware] {
-        let config = SimConfig {
-            mode: Mode::Rapier,
-            cycles: 1.0,
-            rapier: RapierConfig {
-                drive,
-                ..RapierConfig::default()
-            },
-            ..SimConfig::default()
-        };
-        c.bench_function(
-            &format!("simulate_one_cycle_fig9a_rapier_{}", drive.name()),
-            |b| {
-                b.iter(|| {
-                    let mut sim = Simulation::joint_level(&f, &g, terrain.as_ref(), config.clone())
-                        .expect("setup");
-                    while !sim.done() {
-                        sim.step().expect("stable");
-                    }
-                    sim.time()
-                })
-            },
-        );
+        let id = format!("simulate_one_cycle_fig9a_rapier_{}", drive.name());
+        one_cycle(c, &id, &f, &g, &terrain, EngineConfig::rapier(drive));
     }
 }
 

@@ -10,7 +10,7 @@
 use wormesh_core::analysis::summarize;
 use wormesh_core::{Formation, Gait};
 use wormesh_sim::engine::rapier::{Drive, RapierConfig};
-use wormesh_sim::{SimConfig, Simulation, TerrainSpec};
+use wormesh_sim::{EngineConfig, RunConfig, Simulation, TerrainSpec};
 
 /// A number from the environment (solver studies).
 fn env(name: &str) -> Option<f64> {
@@ -38,26 +38,24 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     .build()?;
     let defaults = RapierConfig::default();
-    let config = SimConfig {
+    let engine = EngineConfig::Rapier(RapierConfig {
+        drive,
+        substep: env("WM_SUBSTEP").unwrap_or(defaults.substep),
+        iterations: env("WM_ITERATIONS").map_or(defaults.iterations, |v| v as usize),
+        passive_damping: env("WM_PASSIVE_DAMPING").unwrap_or(defaults.passive_damping),
+        ..defaults
+    });
+    let run = RunConfig {
         cycles: 3.0,
-        rapier: RapierConfig {
-            drive,
-            substep: env("WM_SUBSTEP").unwrap_or(defaults.substep),
-            iterations: env("WM_ITERATIONS").map_or(defaults.iterations, |v| v as usize),
-            passive_damping: env("WM_PASSIVE_DAMPING").unwrap_or(defaults.passive_damping),
-            ..defaults
-        },
         dt: env("WM_DT"),
-        ..SimConfig::default()
     };
+    let period = gait.period();
     let wall = std::time::Instant::now();
-    let mut sim = Simulation::joint_level(&imc, &gait, ground.as_ref(), config)?;
-    while !sim.done() {
-        sim.step()?;
-    }
+    let mut sim = Simulation::new(&imc, Box::new(gait), &ground, &engine, run)?;
+    sim.run(|_| true)?;
     let wall = wall.elapsed().as_secs_f64();
-    let s = summarize(&sim.trajectory, gait.period(), 1).ok_or("too short")?;
-    let j = sim.joints().unwrap_or_default();
+    let s = summarize(&sim.trajectory, period, 1).ok_or("too short")?;
+    let j = sim.diagnostics().joints.unwrap_or_default();
     println!(
         "{name} ({}): v_x {:.3} mm/s, v_y {:.3} mm/s, heading {:.4} deg/cycle; tracking {:.3} deg RMS ({:.3} max); loop gap {:.4} mm RMS ({:.4} max); slip {:?}; {:.1}x real time",
         drive.name(),

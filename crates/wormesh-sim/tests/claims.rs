@@ -1,5 +1,7 @@
-//! The paper's claims (DESIGN.md section 5, C1-C5), mirror symmetry, convergence and
-//! determinism of the shape-driven engine on the 3x3 composition with default parameters.
+//! The shape-driven engine on the 3x3 composition with default parameters: mirror
+//! symmetry, convergence in the time step and the friction regularisation, agreement of
+//! its two modes, determinism, and gait changes during a run. (The paper's claims C1-C7
+//! are checked on every engine by wormesh-study's tests.)
 
 mod common;
 
@@ -7,27 +9,25 @@ use common::{displacement, run_config, spec};
 use wormesh_core::analysis::MotionSummary;
 use wormesh_core::trajectory::Trajectory;
 use wormesh_core::{Formation, Gait, GaitSpec};
-use wormesh_sim::{Mode, SimConfig, TerrainSpec};
+use wormesh_sim::engine::shape::QuasiStaticConfig;
+use wormesh_sim::{EngineConfig, RunConfig, TerrainSpec};
 
 fn run_with(spec: &GaitSpec, cycles: f64, dt_scale: f64) -> (MotionSummary, Trajectory) {
     let g = Gait::resolve(spec, &Formation::imc()).unwrap();
-    let config = SimConfig {
+    let run = RunConfig {
         cycles,
         dt: Some(g.period() / 200.0 * dt_scale),
-        ..SimConfig::default()
     };
-    run_config(spec, config, TerrainSpec::default())
+    run_config(spec, &EngineConfig::default(), run, TerrainSpec::default())
 }
 
 fn run(preset: &str, sets: &[&str]) -> MotionSummary {
     run_with(&spec(preset, sets), 3.0, 1.0).0
 }
 
-common::claim_tests!(run);
-
 #[test]
 fn pitch_only_beta_pi_does_not_drift() {
-    common::pitch_only_beta_pi_does_not_drift(&run, 1e-3);
+    common::pitch_only_beta_pi_does_not_drift(&EngineConfig::default(), 3.0, 1e-3);
 }
 
 #[test]
@@ -83,12 +83,17 @@ fn exact_coulomb_settles_the_pedal_gait() {
     // (and going far coarser) leaves the pedal speed unchanged.
     let pedal = spec("pedal", &[]);
     let at = |eps: f64| {
-        let config = SimConfig {
-            cycles: 3.0,
+        let engine = EngineConfig::QuasiStatic(QuasiStaticConfig {
             eps_min: eps,
-            ..SimConfig::default()
+            ..QuasiStaticConfig::default()
+        });
+        let run = RunConfig {
+            cycles: 3.0,
+            dt: None,
         };
-        run_config(&pedal, config, TerrainSpec::default()).0.v_y
+        run_config(&pedal, &engine, run, TerrainSpec::default())
+            .0
+            .v_y
     };
     let (a, b, c) = (at(1e-9), at(5e-10), at(1e-7));
     assert!((a - b).abs() < 1e-4 * a.abs(), "{a} vs {b}");
@@ -98,16 +103,15 @@ fn exact_coulomb_settles_the_pedal_gait() {
 #[test]
 fn inertial_mode_converges_in_the_slip_scale_and_agrees_with_quasi_static() {
     let inertial = |name: &str, slip: f64| {
-        let config = SimConfig {
-            mode: Mode::Inertial,
-            cycles: 3.0,
-            ..SimConfig::default()
-        };
         let terrain = TerrainSpec {
             slip_scale_mm_s: Some(slip),
             ..TerrainSpec::default()
         };
-        run_config(&spec(name, &[]), config, terrain).0
+        let run = RunConfig {
+            cycles: 3.0,
+            dt: None,
+        };
+        run_config(&spec(name, &[]), &EngineConfig::inertial(), run, terrain).0
     };
     // Halving the default slip scale (0.01 mm/s) changes the pedal speed by under 2 %.
     let (a, b) = (inertial("pedal", 0.01), inertial("pedal", 0.005));
@@ -127,4 +131,9 @@ fn inertial_mode_converges_in_the_slip_scale_and_agrees_with_quasi_static() {
             "{name}: {i:?} vs {q:?}"
         );
     }
+}
+
+#[test]
+fn a_change_of_active_chains_runs_smoothly_quasi_static() {
+    common::a_change_of_active_chains_runs_smoothly(&EngineConfig::default(), 0.05);
 }

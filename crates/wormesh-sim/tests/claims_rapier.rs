@@ -1,56 +1,46 @@
-//! The joint-level (rapier) engine against the paper's claims (C1-C5, as for the
-//! shape-driven engine), mirror symmetry, determinism, joint tracking and loop closure,
-//! and the firmware drive against the servos (issue: the robot's control stack).
+//! The joint-level (rapier) engine: mirror symmetry, determinism, joint tracking and loop
+//! closure, agreement with the shape engine, the firmware drive against the servos, and
+//! gait changes during a run. (The paper's claims C1-C7 are checked on every engine by
+//! wormesh-study's tests.)
 
 mod common;
 
-use common::{displacement, run_config, spec};
+use common::{displacement, run_preset};
 use wormesh_core::analysis::{summarize, MotionSummary};
 use wormesh_core::{Formation, Gait};
 use wormesh_sim::engine::rapier::{Drive, RapierConfig};
-use wormesh_sim::{JointStats, Mode, SimConfig, Simulation, TerrainSpec};
+use wormesh_sim::{EngineConfig, JointStats, RunConfig, Simulation, TerrainSpec};
 
-fn config(drive: Drive, cycles: f64) -> SimConfig {
-    SimConfig {
-        mode: Mode::Rapier,
-        cycles,
-        rapier: RapierConfig {
-            drive,
-            ..RapierConfig::default()
-        },
-        ..SimConfig::default()
-    }
+fn servos() -> EngineConfig {
+    EngineConfig::rapier(Drive::Servo)
 }
 
 fn run(preset: &str, sets: &[&str]) -> MotionSummary {
-    run_config(
-        &spec(preset, sets),
-        config(Drive::Servo, 3.0),
-        TerrainSpec::default(),
-    )
-    .0
+    run_preset(&servos(), preset, sets, 3.0)
 }
 
 /// A run with its joint statistics.
 fn run_joints(preset: &str, sets: &[&str], drive: Drive) -> (MotionSummary, JointStats) {
     let f = Formation::imc();
-    let g = Gait::resolve(&spec(preset, sets), &f).unwrap();
+    let g = Gait::resolve(&common::spec(preset, sets), &f).unwrap();
+    let period = g.period();
     let terrain = TerrainSpec::default().build().unwrap();
-    let mut sim = Simulation::joint_level(&f, &g, terrain.as_ref(), config(drive, 3.0)).unwrap();
-    while !sim.done() {
-        sim.step().unwrap();
-    }
-    let s = summarize(&sim.trajectory, g.period(), 1).unwrap();
-    (s, sim.joints().unwrap())
+    let run = RunConfig {
+        cycles: 3.0,
+        dt: None,
+    };
+    let engine = EngineConfig::rapier(drive);
+    let mut sim = Simulation::new(&f, Box::new(g), &terrain, &engine, run).unwrap();
+    sim.run(|_| true).unwrap();
+    let s = summarize(&sim.trajectory, period, 1).unwrap();
+    (s, sim.diagnostics().joints.unwrap())
 }
-
-common::claim_tests!(run);
 
 #[test]
 fn pitch_only_beta_pi_drifts_under_2_percent_of_the_stride() {
     // The solver's sweep order breaks the mesh's mirror symmetry; substeps of 1/240 s
     // keep the drift below 2 % of the pedal stride per cycle (docs/simulation.md).
-    common::pitch_only_beta_pi_does_not_drift(&run, 0.02);
+    common::pitch_only_beta_pi_does_not_drift(&servos(), 3.0, 0.02);
 }
 
 #[test]
@@ -84,15 +74,7 @@ fn servos_track_within_half_a_degree_and_welds_close_within_a_millimetre() {
 #[test]
 fn rapier_agrees_with_the_shape_engine_on_fig9a_within_25_percent() {
     let r = run("fig9a", &[]);
-    let q = run_config(
-        &spec("fig9a", &[]),
-        SimConfig {
-            cycles: 3.0,
-            ..SimConfig::default()
-        },
-        TerrainSpec::default(),
-    )
-    .0;
+    let q = run_preset(&EngineConfig::default(), "fig9a", &[], 3.0);
     let speed = q.v_x.hypot(q.v_y);
     assert!(
         (r.v_x - q.v_x).hypot(r.v_y - q.v_y) < 0.25 * speed,
@@ -109,11 +91,12 @@ fn two_runs_are_bit_identical() {
     let g = Gait::preset("table4", &f).unwrap();
     let terrain = TerrainSpec::default().build().unwrap();
     let go = || {
-        let mut sim =
-            Simulation::joint_level(&f, &g, terrain.as_ref(), config(Drive::Servo, 0.5)).unwrap();
-        while !sim.done() {
-            sim.step().unwrap();
-        }
+        let run = RunConfig {
+            cycles: 0.5,
+            dt: None,
+        };
+        let mut sim = Simulation::new(&f, Box::new(g.clone()), &terrain, &servos(), run).unwrap();
+        sim.run(|_| true).unwrap();
         sim.trajectory
     };
     assert_eq!(go(), go());
@@ -147,15 +130,17 @@ fn a_nan_solver_substep_is_refused_with_its_name() {
     let f = Formation::imc();
     let g = Gait::preset("fig9a", &f).unwrap();
     let terrain = TerrainSpec::default().build().unwrap();
-    let bad = SimConfig {
-        rapier: RapierConfig {
-            substep: f64::NAN,
-            ..RapierConfig::default()
-        },
-        ..config(Drive::Servo, 1.0)
-    };
-    let err = Simulation::joint_level(&f, &g, terrain.as_ref(), bad)
+    let bad = EngineConfig::Rapier(RapierConfig {
+        substep: f64::NAN,
+        ..RapierConfig::default()
+    });
+    let err = Simulation::new(&f, Box::new(g), &terrain, &bad, RunConfig::default())
         .err()
         .expect("NaN substep refused");
     assert!(err.to_string().contains("substep"), "{err}");
+}
+
+#[test]
+fn a_change_of_active_chains_runs_smoothly() {
+    common::a_change_of_active_chains_runs_smoothly(&servos(), 0.1);
 }

@@ -1,9 +1,10 @@
 //! `wormesh export`: MJCF (MuJoCo) and URDF.
 
-use crate::export::{mjcf, urdf};
-use crate::input::{load_formation, GaitArgs};
-use anyhow::{Context, Result};
+use crate::args::GaitArgs;
+use anyhow::{ensure, Result};
 use std::path::PathBuf;
+use wormesh_export::{mjcf, urdf, write_file};
+use wormesh_study::inputs;
 
 /// The `export` subcommands.
 #[derive(Debug, clap::Subcommand)]
@@ -53,39 +54,35 @@ pub struct UrdfArgs {
 pub fn run(cmd: &ExportCommand) -> Result<()> {
     match cmd {
         ExportCommand::Mjcf(a) => {
-            anyhow::ensure!(
+            ensure!(
                 (8..=100_000).contains(&a.samples),
                 "`--samples` = {} is out of range: allowed 8..=100000",
                 a.samples
             );
-            let gait = match &a.gait {
-                Some(g) => Some(
-                    GaitArgs {
+            let (formation, gait) = match &a.gait {
+                Some(g) => {
+                    let args = GaitArgs {
                         gait: g.clone(),
                         formation: a.formation.clone(),
                         set: a.set.clone(),
-                    }
-                    .load()?,
-                ),
-                None => None,
+                    };
+                    let (f, g) = args.load()?;
+                    (f, Some(g))
+                }
+                None => (inputs::formation(a.formation.as_deref())?, None),
             };
-            let formation = match &gait {
-                Some((f, _)) => f.clone(),
-                None => load_formation(a.formation.as_deref())?,
-            };
-            let terrain = crate::input::load_terrain(a.terrain.as_deref())?;
-            let mu = terrain.build()?.friction(0.0, 0.0);
-            let xml = mjcf::mjcf(&formation, gait.as_ref().map(|g| &g.1), mu);
-            write(&a.output, &xml)?;
+            let terrain = inputs::terrain(a.terrain.as_deref())?;
+            let xml = mjcf::mjcf(&formation, gait.as_ref(), terrain.friction(0.0, 0.0))?;
+            write_file(&a.output, &xml)?;
             println!(
                 "wrote {} ({} CMs, {} JMs)",
                 a.output.display(),
                 formation.cells().len(),
                 formation.jms().len()
             );
-            if let Some((f, g)) = &gait {
+            if let Some(g) = &gait {
                 let csv = a.output.with_extension("targets.csv");
-                write(&csv, &mjcf::targets_csv(f, g, a.samples))?;
+                write_file(&csv, &mjcf::targets_csv(&formation, g, a.samples))?;
                 println!(
                     "wrote {} (actuator targets of {} over one {:.3} s cycle, rad)",
                     csv.display(),
@@ -93,21 +90,12 @@ pub fn run(cmd: &ExportCommand) -> Result<()> {
                     g.period()
                 );
             }
-            Ok(())
         }
         ExportCommand::Urdf(a) => {
-            let formation = load_formation(a.formation.as_deref())?;
-            let doc = urdf::urdf(&formation)?;
-            write(&a.output, &doc)?;
+            let formation = inputs::formation(a.formation.as_deref())?;
+            write_file(&a.output, &urdf::urdf(&formation)?)?;
             println!("wrote {}", a.output.display());
-            Ok(())
         }
     }
-}
-
-fn write(path: &std::path::Path, text: &str) -> Result<()> {
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir)?;
-    }
-    std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))
+    Ok(())
 }

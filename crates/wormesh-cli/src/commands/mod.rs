@@ -1,10 +1,9 @@
-//! One module per subcommand.
+//! One module per subcommand: its options and its printing.
 
 pub mod calibrate;
 pub mod export;
 pub mod gait;
 pub mod predict;
-pub mod presets;
 pub mod reproduce;
 pub mod robot;
 pub mod shape;

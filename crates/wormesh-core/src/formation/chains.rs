@@ -1,4 +1,4 @@
-//! Kinematic chains and JM names (DESIGN.md section 1, Table 1, Tables 2-4).
+//! Kinematic chains and JM names (docs/model.md, "1. The robot", Table 1, Tables 2-4).
 
 use super::Cell;
 use std::collections::BTreeMap;
@@ -47,7 +47,7 @@ impl Direction {
     }
 }
 
-/// What a JM hinge is (DESIGN.md section 1).
+/// What a JM hinge is (docs/model.md, "1. The robot").
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum HingeKind {
     /// The passive spring-loaded roll hinge next to a CM (T_1, T_2).
@@ -221,7 +221,7 @@ pub(super) fn build(cells: &[Cell]) -> (Vec<JointModule>, Vec<Chain>) {
 
 impl Direction {
     /// Body-frame (X_b, Y_b) to gait-frame (x, y) coordinates when the chains along `self`
-    /// are active (DESIGN.md section 1): for Y-chains the identity; for X-chains y = X_b and
+    /// are active (docs/model.md, "1. The robot"): for Y-chains the identity; for X-chains y = X_b and
     /// x = -Y_b (the body frame turned by -90 degrees, so the frame stays right-handed).
     pub fn gait_from_body(self, v: [f64; 2]) -> [f64; 2] {
         match self {

@@ -1,7 +1,8 @@
 //! Mesh formations: CMs on a grid, a JM between every pair of grid neighbours, the
 //! kinematic chains along X_b and Y_b, and the names of Table 1 and Tables 2-4.
 //!
-//! Names and frames follow DESIGN.md section 1: CM `M_ij` has i along Y_b and j along X_b;
+//! Names and frames follow docs/model.md, "Names and frames": CM `M_ij` has i along Y_b
+//! and j along X_b;
 //! a Y-chain is a column M_1j - M_2j - ..., an X-chain a row M_i1 - M_i2 - ....
 
 mod chains;
@@ -69,12 +70,22 @@ pub const PRESETS: &[(&str, &str)] = &[
 ];
 
 impl Formation {
-    /// A named formation of [`PRESETS`].
-    pub fn preset(name: &str) -> Option<Result<Self, SpecError>> {
-        PRESETS
+    /// A named formation of [`PRESETS`]; an unknown name is an error listing them.
+    pub fn preset(name: &str) -> Result<Self, SpecError> {
+        let text = PRESETS
             .iter()
             .find(|p| p.0 == name)
-            .map(|p| Self::from_toml(p.1))
+            .map(|p| p.1)
+            .ok_or_else(|| {
+                let names: Vec<&str> = PRESETS.iter().map(|p| p.0).collect();
+                SpecError::unknown("formation preset", "formation", name, &names)
+            })?;
+        Self::from_toml(text)
+    }
+
+    /// Whether `name` is one of [`PRESETS`].
+    pub fn is_preset(name: &str) -> bool {
+        PRESETS.iter().any(|p| p.0 == name)
     }
 
     /// The 3x3 isotropic module composition (IMC) with the default morphology.
@@ -295,10 +306,11 @@ mod tests {
     #[test]
     fn formation_presets_parse() {
         for (name, _) in PRESETS {
-            let f = Formation::preset(name).unwrap().unwrap();
+            let f = Formation::preset(name).unwrap();
             assert_eq!(f.cells().len(), 9, "{name}");
         }
-        assert!(Formation::preset("hexagon").is_none());
+        let err = Formation::preset("hexagon").unwrap_err().to_string();
+        assert!(err.contains("hexagon") && err.contains("imc"), "{err}");
     }
 
     #[test]

@@ -1,14 +1,14 @@
 //! The formation spec (TOML): which CMs, their size and mass, the JMs, joint ranges and
 //! passive stiffness. Millimetres, degrees and kilograms here; SI everywhere after.
 //!
-//! The paper gives no dimensions, masses, joint ranges or stiffness (DESIGN.md section 1):
+//! The paper gives no dimensions, masses, joint ranges or stiffness (docs/model.md, "1. The robot"):
 //! every default below is our documented assumption.
 
 use crate::error::{check_range, SpecError};
 use serde::Deserialize;
 use std::f64::consts::PI;
 
-/// Default CM edge length, mm (assumption: spacing 150 mm, DESIGN.md section 1).
+/// Default CM edge length, mm (assumption: spacing 150 mm, docs/model.md, "1. The robot").
 pub const DEFAULT_CM_SIZE_MM: f64 = 80.0;
 /// Default CM mass, kg (assumption).
 pub const DEFAULT_CM_MASS_KG: f64 = 0.45;
@@ -26,7 +26,7 @@ pub const DEFAULT_YAW_LIMIT_DEG: f64 = 45.0;
 pub const DEFAULT_ROLL_LIMIT_DEG: f64 = 30.0;
 /// Default passive roll spring, N m/rad (assumption).
 pub const DEFAULT_ROLL_STIFFNESS: f64 = 2.0;
-/// Default soft yaw hold of the inactive JMs, N m/rad (DESIGN.md section 1: about 0.5).
+/// Default soft yaw hold of the inactive JMs, N m/rad (docs/model.md, "1. The robot": about 0.5).
 pub const DEFAULT_YAW_HOLD_STIFFNESS: f64 = 0.5;
 
 /// The formation spec as written in TOML. Every field is optional.

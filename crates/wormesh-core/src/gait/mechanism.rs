@@ -1,5 +1,6 @@
-//! The two-motor joint mechanism (Figs. 3-4; "Experiment with prototype"; DESIGN.md
-//! section 3): motor amplitude A_m and phase difference Delta to joint amplitudes A_v, A_h.
+//! The two-motor joint mechanism (Figs. 3-4; "Experiment with prototype"; docs/model.md,
+//! "3. The joint mechanism"): motor amplitude A_m and phase difference Delta to joint
+//! amplitudes A_v, A_h.
 //!
 //! Motor angles phi_1 = A_m sin(w t + psi), phi_2 = A_m sin(w t + psi + Delta); the joint
 //! amplitude is A = A_m / 4.8. Amplitudes A, A_v, A_h here are per JM (the CM-to-CM angle,

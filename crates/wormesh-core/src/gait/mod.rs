@@ -3,7 +3,7 @@
 //!
 //! A [`Gait`] is a [`GaitSpec`] resolved against a formation: every active JM gets its
 //! [`Wave`]; the JMs of the inactive direction hold their pitch at zero and their yaw
-//! softly (DESIGN.md sections 1-2).
+//! softly (docs/model.md, sections 1-2).
 
 pub mod mechanism;
 pub mod presets;
@@ -18,7 +18,7 @@ use crate::error::SpecError;
 use crate::formation::{Direction, Formation};
 use std::f64::consts::{PI, TAU};
 
-/// The basis a gait states its amplitudes in (DESIGN.md section 2).
+/// The basis a gait states its amplitudes in (docs/model.md, "2. The gait").
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Basis {
     /// Per universal joint (Table 1, Fig. 9).
@@ -340,13 +340,30 @@ impl Gait {
 
     /// The commanded joint angles of JM `jm` at time `t` s (Eq. 1).
     pub fn targets(&self, jm: usize, t: f64) -> JointTargets {
+        self.targets_at_phase(jm, self.w * t)
+    }
+
+    /// The commanded joint angles of JM `jm` at master phase `theta` (Eq. 1's w t), rad.
+    pub fn targets_at_phase(&self, jm: usize, theta: f64) -> JointTargets {
         match self.wave(jm) {
             Some(wave) => {
-                let (pitch, yaw) = wave.angles(self.w, self.sigma, t);
+                let (pitch, yaw) = wave.angles_at(theta, self.sigma);
                 JointTargets::Active { pitch, yaw }
             }
             None => JointTargets::Inactive,
         }
+    }
+
+    /// Whether `other` commands the same motion (every wave parameter equal; names and
+    /// descriptions aside): the key of the engines' per-gait caches.
+    pub fn same_motion(&self, other: &Gait) -> bool {
+        self.active == other.active
+            && self.mechanism == other.mechanism
+            && self.w.to_bits() == other.w.to_bits()
+            && self.beta.to_bits() == other.beta.to_bits()
+            && self.sigma.to_bits() == other.sigma.to_bits()
+            && self.waves == other.waves
+            && self.deltas == other.deltas
     }
 
     /// The motor-level wave of JM `jm`: per-JM amplitudes through the gait's mechanism.

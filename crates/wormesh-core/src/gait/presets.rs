@@ -1,4 +1,4 @@
-//! The paper's gaits (DESIGN.md section 2), kept as TOML files a user can copy.
+//! The paper's gaits (docs/model.md, "2. The gait"), kept as TOML files a user can copy.
 
 use super::GaitSpec;
 use crate::error::SpecError;

@@ -4,7 +4,7 @@
 /// phi_h = A_h sin(w t + sigma + phase), with phase = beta (i - 1).
 ///
 /// Amplitudes are per universal joint (each of the JM's two joints turns by phi, so the
-/// CM-to-CM angle is 2 phi; DESIGN.md section 2), rad.
+/// CM-to-CM angle is 2 phi; docs/model.md, "2. The gait"), rad.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Wave {
     /// Pitch amplitude per universal joint, rad.
@@ -18,7 +18,12 @@ pub struct Wave {
 impl Wave {
     /// Pitch and yaw per universal joint at time `t` s (Eq. 1), rad.
     pub fn angles(&self, w: f64, sigma: f64, t: f64) -> (f64, f64) {
-        let x = w * t + self.phase;
+        self.angles_at(w * t, sigma)
+    }
+
+    /// Pitch and yaw per universal joint at master phase `theta` (Eq. 1's w t), rad.
+    pub fn angles_at(&self, theta: f64, sigma: f64) -> (f64, f64) {
+        let x = theta + self.phase;
         (self.a_v * x.sin(), self.a_h * (x + sigma).sin())
     }
 

@@ -1,7 +1,7 @@
 //! Eqs. 5-9: side velocities V_L, V_R, V_F, V_M, V_B and the body twist, the ICR and the
 //! turning radius.
 //!
-//! Sign note. We keep the paper's Fig. 7 geometry as DESIGN.md reads it (first ends at
+//! Sign note. We keep the paper's Fig. 7 geometry as docs/model.md reads it (first ends at
 //! y = -b, last ends at y = +a, chains F, M, B at x = +c, 0, -c) and a counter-clockwise
 //! omega, the one Eq. 2 integrates. A rigid planar motion then gives
 //! V_L = v_x + b omega and V_R = v_x - a omega: the printed Eq. 8 has the opposite sign of

@@ -56,7 +56,7 @@ impl Prediction {
 /// trajectory `samples_per_cycle` times a cycle (and at the end).
 ///
 /// The ground frame coincides with the body frame at t = 0; the local frame is the gait
-/// frame (DESIGN.md section 1), so its heading starts at 0 for Y-chains and -pi/2 for
+/// frame (docs/model.md, "Names and frames"), so its heading starts at 0 for Y-chains and -pi/2 for
 /// X-chains. Each sample is Eq. 2 integrated exactly from t = 0, so no error accumulates.
 pub fn predict(
     formation: &Formation,
@@ -121,6 +121,8 @@ mod tests {
     use super::*;
     use crate::gait::GaitSpec;
 
+    // The paper's claims C1-C5 on the kinematic model: wormesh-study's tests (the same
+    // claim code for every source of motion).
     fn run(spec: &GaitSpec) -> Prediction {
         let f = Formation::imc();
         let g = Gait::resolve(spec, &f).unwrap();
@@ -129,57 +131,6 @@ mod tests {
 
     fn preset(name: &str) -> GaitSpec {
         crate::gait::presets::spec("gait", name).unwrap()
-    }
-
-    #[test]
-    fn c1_pedal_moves_only_along_the_chains() {
-        let p = run(&preset("pedal"));
-        assert_eq!(p.twist.v_x, 0.0);
-        assert!(p.twist.v_y > 0.0);
-    }
-
-    #[test]
-    fn c2_beta_pi_moves_only_across_the_chains() {
-        for name in ["table2", "fig9e"] {
-            let p = run(&preset(name));
-            assert_eq!(p.twist.v_y, 0.0, "{name}");
-            assert!(p.twist.v_x < 0.0, "{name}: sigma = 0.5 pi towards x < 0");
-        }
-    }
-
-    #[test]
-    fn c3_flipping_sigma_flips_v_x() {
-        let mut s = preset("table3");
-        let a = run(&s);
-        s.set("sigma=1.5pi").unwrap();
-        let b = run(&s);
-        assert!(a.twist.v_x != 0.0);
-        assert_eq!(a.twist.v_x, -b.twist.v_x);
-        assert_eq!(a.twist.v_y, b.twist.v_y);
-    }
-
-    #[test]
-    fn c4_more_a_h_turns_towards_the_transverse() {
-        let mut s = preset("table3");
-        let a = run(&s);
-        assert!(a.twist.v_x != 0.0 && a.twist.v_y != 0.0);
-        s.set("Delta=0.4pi").unwrap();
-        let b = run(&s);
-        let angle = |p: &Prediction| p.twist.v_x.abs().atan2(p.twist.v_y.abs());
-        assert!(angle(&b) > angle(&a));
-    }
-
-    #[test]
-    fn c5_table4_turns_towards_the_smaller_a_h_side() {
-        let p = run(&preset("table4"));
-        // The first ends (larger A_h) travel further: |V_L| > |V_R|.
-        assert!(p.sides.v_l.abs() > p.sides.v_r.abs());
-        assert!(p.twist.omega != 0.0);
-        assert!(p.turning_radius().is_some());
-        // A larger difference turns faster.
-        let mut s = preset("table4");
-        s.set("Delta2=0.05pi").unwrap();
-        assert!(run(&s).twist.omega.abs() > p.twist.omega.abs());
     }
 
     #[test]

@@ -1,8 +1,9 @@
 //! The loop-closure problem of the mesh and its least-energy solution.
 
 use super::joint_module::{hinge_axes, transforms, JmAngles};
-use crate::formation::Formation;
+use crate::formation::{Direction, Formation};
 use crate::gait::{Gait, JointTargets};
+use crate::schedule::GaitSchedule;
 use nalgebra::{DMatrix, DVector, Isometry3, Vector3};
 
 /// Which free angle an unknown is.
@@ -34,15 +35,21 @@ pub struct MeshShape {
     pub energy: f64,
     /// Newton iterations used.
     pub iterations: usize,
+    /// The active chains (the inactive JMs' yaws are free angles).
+    pub active: Direction,
 }
 
 impl MeshShape {
     /// Largest absolute passive hinge angle (rolls and held yaws), rad.
-    pub fn max_passive_angle(&self, formation: &Formation, gait: &Gait) -> f64 {
+    pub fn max_passive_angle(&self, formation: &Formation) -> f64 {
         let mut max: f64 = 0.0;
         for (k, a) in self.angles.iter().enumerate() {
             max = max.max(a.roll_1.abs()).max(a.roll_2.abs());
-            if gait.wave(k).is_none() && k < formation.jms().len() {
+            if formation
+                .jms()
+                .get(k)
+                .is_some_and(|m| m.direction != self.active)
+            {
                 max = max.max(a.yaw_1.abs()).max(a.yaw_2.abs());
             }
         }
@@ -50,11 +57,14 @@ impl MeshShape {
     }
 }
 
-/// Solves the mesh shape of a gait instant by instant, warm-started.
+/// Solves the mesh shape of a gait (or of a schedule's targets) instant by instant,
+/// warm-started.
 #[derive(Debug, Clone)]
 pub struct ShapeSolver<'a> {
     formation: &'a Formation,
-    gait: &'a Gait,
+    schedule: &'a dyn GaitSchedule,
+    /// The active chains: the other direction's JMs hold their yaw softly.
+    active: Direction,
     /// Tree edges in BFS order: (jm, parent cell, child cell).
     tree: Vec<(usize, usize, usize)>,
     /// JMs that close loops.
@@ -77,6 +87,16 @@ const MAX_ITERATIONS: usize = 60;
 impl<'a> ShapeSolver<'a> {
     /// A solver for `gait` on `formation`, starting from the flat pose.
     pub fn new(formation: &'a Formation, gait: &'a Gait) -> Self {
+        Self::for_schedule(formation, gait, gait.active)
+    }
+
+    /// A solver for the targets of `schedule` while the chains along `active` are the
+    /// active ones, starting from the flat pose.
+    pub fn for_schedule(
+        formation: &'a Formation,
+        schedule: &'a dyn GaitSchedule,
+        active: Direction,
+    ) -> Self {
         let cells = formation.cells();
         let spanning = formation.spanning_tree();
         let (tree, loops) = (spanning.edges, spanning.loops);
@@ -106,7 +126,7 @@ impl<'a> ShapeSolver<'a> {
             unknowns.push((k, Slot::Roll1));
             unknowns.push((k, Slot::Roll2));
             stiffness.extend([morph.roll_stiffness; 2]);
-            if gait.wave(k).is_none() {
+            if formation.jms()[k].direction != active {
                 unknowns.push((k, Slot::Yaw1));
                 unknowns.push((k, Slot::Yaw2));
                 stiffness.extend([morph.yaw_hold_stiffness; 2]);
@@ -131,7 +151,8 @@ impl<'a> ShapeSolver<'a> {
         let n = unknowns.len();
         Self {
             formation,
-            gait,
+            schedule,
+            active,
             tree,
             loops,
             unknowns,
@@ -155,7 +176,7 @@ impl<'a> ShapeSolver<'a> {
     /// scaled by `scale` (1 for the gait itself, less for a continuation step).
     fn angles(&self, t: f64, q: &DVector<f64>, scale: f64) -> Vec<JmAngles> {
         let mut angles: Vec<JmAngles> = (0..self.formation.jms().len())
-            .map(|k| match self.gait.targets(k, t) {
+            .map(|k| match self.schedule.targets(k, t) {
                 JointTargets::Active { pitch, yaw } => JmAngles {
                     pitch_1: scale * pitch,
                     pitch_2: scale * pitch,
@@ -437,6 +458,7 @@ impl<'a> ShapeSolver<'a> {
             residual_rad: rr,
             energy,
             iterations,
+            active: self.active,
         }
     }
 }
@@ -469,7 +491,7 @@ mod tests {
                 "t = {t}: {} rad",
                 shape.residual_rad
             );
-            assert!(shape.max_passive_angle(&f, &g) < 0.2);
+            assert!(shape.max_passive_angle(&f) < 0.2);
         }
     }
 

@@ -1,11 +1,11 @@
-//! One JM between two CMs as a chain of hinges (DESIGN.md section 1, Fig. 3).
+//! One JM between two CMs as a chain of hinges (docs/model.md, "1. The robot", Fig. 3).
 //!
 //! From CM A (lower grid index) to CM B, in the JM's local frame (x along the JM from A
 //! to B, z up, y = z x x): half a CM to A's face; the passive roll hinge (about x); the
 //! universal joint k1, yaw then pitch; the JM link; the universal joint k2, pitch then
 //! yaw; the passive roll hinge next to B; half a CM to B's centre.
 //!
-//! Sign convention (fixed by us, the paper gives none; DESIGN.md section 2): a positive
+//! Sign convention (fixed by us, the paper gives none; docs/model.md, "2. The gait"): a positive
 //! pitch raises B (turns x towards +z); a positive yaw turns x towards the gait frame's +x
 //! (the local -y). With it, sigma = 0.5 pi moves the robot towards gait x < 0, the
 //! paper's statement for Fig. 9 (see docs/kinematics.md).

@@ -1,5 +1,5 @@
 //! The mesh shape: forward kinematics of the whole formation at time t for a gait, with
-//! every closed loop of the mesh closed (DESIGN.md section 1).
+//! every closed loop of the mesh closed (docs/model.md, "1. The robot").
 //!
 //! The active chains bend as commanded (Eq. 1; both universal joints of a JM turn the
 //! same way). The free angles are the passive roll hinges of every JM (two each) and the

@@ -1,8 +1,10 @@
-//! Contact mechanics shared by the engines: how the mesh stands on the ground (normal
-//! forces from compliant contacts) and how Coulomb friction sets its horizontal motion.
+//! How the mesh stands on the ground: the vertical balance (height, roll, pitch) of the
+//! body on its compliant contacts, a minimum of the potential energy.
 
+use super::Element;
 use crate::terrain::Terrain;
-use nalgebra::{Matrix2, Matrix3, Rotation3, Vector2, Vector3};
+use nalgebra::{Matrix3, Rotation3, Vector3};
+use wormesh_core::GRAVITY;
 
 /// Orientation of the body: heading theta about Z, then pitch about y, then roll about x
 /// (R = Rz(theta) Ry(pitch) Rx(roll)).
@@ -58,7 +60,11 @@ impl Factors {
 }
 
 /// Derivatives of R = Rz(theta) Ry(pitch) Rx(roll) by roll and by pitch.
-fn orientation_derivatives(theta: f64, roll: f64, pitch: f64) -> (Matrix3<f64>, Matrix3<f64>) {
+pub(crate) fn orientation_derivatives(
+    theta: f64,
+    roll: f64,
+    pitch: f64,
+) -> (Matrix3<f64>, Matrix3<f64>) {
     let f = Factors::new(theta, roll, pitch);
     (f.rz * f.ry * f.drx, f.rz * f.dry * f.rx)
 }
@@ -74,28 +80,44 @@ fn orientation_second_derivatives(theta: f64, roll: f64, pitch: f64) -> [Matrix3
 }
 
 /// The potential energy of the body's vertical degrees of freedom u = (z, roll, pitch):
-/// V(u) = m g z + sum 1/2 k d_i^2 over penetrating points (depth d_i = ground - point).
-/// Its minima are the stable stances (gradient zero: the normal forces carry the weight
-/// with no moment about the centre of mass).
+/// V(u) = m g z + sum E(d_i) over penetrating points (depth d_i = ground - point, E the
+/// contact model's stored energy, 1/2 k d^2 for a linear spring). Its minima are the
+/// stable stances (gradient zero: the normal forces carry the weight with no moment
+/// about the centre of mass).
 struct Potential<'a> {
-    terrain: &'a dyn Terrain,
+    terrain: &'a Terrain,
     weight: f64,
-    points: &'a [Vector3<f64>],
+    body: &'a ContactBody<'a>,
     x: f64,
     y: f64,
     theta: f64,
 }
 
+/// The contact points of the body at one instant (body frame, origin at the centre of
+/// mass), what each stands for, and the body's mass.
+#[derive(Debug, Clone, Copy)]
+pub struct ContactBody<'a> {
+    /// Mass, kg.
+    pub mass: f64,
+    /// Contact point positions, m.
+    pub points: &'a [Vector3<f64>],
+    /// The element of each point.
+    pub elements: &'a [Element],
+}
+
 impl Potential<'_> {
+    fn depth(&self, o: &Vector3<f64>, z: f64) -> f64 {
+        self.terrain.height(self.x + o.x, self.y + o.y) - (z + o.z)
+    }
+
     fn value(&self, u: &Vector3<f64>) -> f64 {
-        let k = self.terrain.contact().stiffness;
+        let law = self.terrain.contact();
         let r = orientation(self.theta, u[1], u[2]);
         let mut v = self.weight * u[0];
-        for p in self.points {
-            let o = r * p;
-            let d = self.terrain.height(self.x + o.x, self.y + o.y) - (u[0] + o.z);
+        for (p, &e) in self.body.points.iter().zip(self.body.elements) {
+            let d = self.depth(&(r * p), u[0]);
             if d > 0.0 {
-                v += 0.5 * k * d * d;
+                v += law.normal_energy(e, d);
             }
         }
         v
@@ -107,86 +129,81 @@ impl Potential<'_> {
         u: &Vector3<f64>,
         rates: Option<&[Vector3<f64>]>,
     ) -> (Vector3<f64>, Vector3<f64>) {
-        let k = self.terrain.contact().stiffness;
+        let law = self.terrain.contact();
         let r = orientation(self.theta, u[1], u[2]).into_inner();
         let (dr_roll, dr_pitch) = orientation_derivatives(self.theta, u[1], u[2]);
         let mut g = Vector3::new(self.weight, 0.0, 0.0);
         let mut gt = Vector3::zeros();
-        for (i, p) in self.points.iter().enumerate() {
-            let o = r * p;
-            let d = self.terrain.height(self.x + o.x, self.y + o.y) - (u[0] + o.z);
+        for (i, (p, &e)) in self.body.points.iter().zip(self.body.elements).enumerate() {
+            let d = self.depth(&(r * p), u[0]);
             if d <= 0.0 {
                 continue;
             }
             let a = Vector3::new(1.0, (dr_roll * p).z, (dr_pitch * p).z);
-            g -= a * (k * d);
+            let force = law.normal_force(e, d, 0.0);
+            g -= a * force;
             if let Some(rates) = rates {
                 let v = rates[i];
                 let d_dot = -(r * v).z;
                 let a_dot = Vector3::new(0.0, (dr_roll * v).z, (dr_pitch * v).z);
-                gt -= a * (k * d_dot) + a_dot * (k * d);
+                gt -= a * (law.normal_stiffness(e, d) * d_dot) + a_dot * force;
             }
         }
         (g, gt)
     }
 
-    /// The Hessian: sum k a a^T - sum k d d2(o_z)/du2 over penetrating points.
+    /// The Hessian: sum k a a^T - sum N d2(o_z)/du2 over penetrating points (k the
+    /// contact stiffness, N the normal force).
     fn hessian(&self, u: &Vector3<f64>) -> Matrix3<f64> {
-        let k = self.terrain.contact().stiffness;
+        let law = self.terrain.contact();
         let r = orientation(self.theta, u[1], u[2]).into_inner();
         let (dr_roll, dr_pitch) = orientation_derivatives(self.theta, u[1], u[2]);
         let [rr, rp, pp] = orientation_second_derivatives(self.theta, u[1], u[2]);
         let mut m = Matrix3::zeros();
-        for p in self.points {
-            let o = r * p;
-            let d = self.terrain.height(self.x + o.x, self.y + o.y) - (u[0] + o.z);
+        for (p, &e) in self.body.points.iter().zip(self.body.elements) {
+            let d = self.depth(&(r * p), u[0]);
             if d <= 0.0 {
                 continue;
             }
             let a = Vector3::new(1.0, (dr_roll * p).z, (dr_pitch * p).z);
-            m += a * a.transpose() * k;
+            m += a * a.transpose() * law.normal_stiffness(e, d);
             let (hrr, hrp, hpp) = ((rr * p).z, (rp * p).z, (pp * p).z);
-            m -= Matrix3::new(0.0, 0.0, 0.0, 0.0, hrr, hrp, 0.0, hrp, hpp) * (k * d);
+            m -= Matrix3::new(0.0, 0.0, 0.0, 0.0, hrr, hrp, 0.0, hrp, hpp)
+                * law.normal_force(e, d, 0.0);
         }
         m
     }
 }
 
-/// Solves the vertical balance of the body at horizontal position (x, y) and heading
-/// theta: the stable stance (height, roll, pitch) nearest `guess`, a local minimum of
-/// the potential energy, where the normal forces carry the weight with no moment about
-/// the centre of mass.
+/// Solves the vertical balance of `body` at horizontal position (x, y) and heading
+/// theta: the stable stance (height, roll, pitch) nearest `guess`, a local minimum of the
+/// potential energy, where the normal forces carry the weight with no moment about the
+/// centre of mass.
 pub fn stand(
-    terrain: &dyn Terrain,
-    mass: f64,
-    points: &[Vector3<f64>],
-    x: f64,
-    y: f64,
-    theta: f64,
+    terrain: &Terrain,
+    body: &ContactBody,
+    (x, y, theta): (f64, f64, f64),
     guess: Option<(f64, f64, f64)>,
 ) -> Option<Stance> {
-    stand_with_rates(terrain, mass, points, None, x, y, theta, guess).map(|s| s.0)
+    stand_with_rates(terrain, body, None, (x, y, theta), guess).map(|s| s.0)
 }
 
 /// [`stand`], and the rates (z', roll', pitch') of the stance for contact point rates
 /// `rates` (body frame), by implicit differentiation of the balance.
-#[allow(clippy::too_many_arguments)]
 pub fn stand_with_rates(
-    terrain: &dyn Terrain,
-    mass: f64,
-    points: &[Vector3<f64>],
+    terrain: &Terrain,
+    body: &ContactBody,
     rates: Option<&[Vector3<f64>]>,
-    x: f64,
-    y: f64,
-    theta: f64,
+    (x, y, theta): (f64, f64, f64),
     guess: Option<(f64, f64, f64)>,
 ) -> Option<(Stance, Vector3<f64>)> {
     let law = terrain.contact();
-    let weight = mass * 9.81;
+    let weight = body.mass * GRAVITY;
+    let points = body.points;
     let pot = Potential {
         terrain,
         weight,
-        points,
+        body,
         x,
         y,
         theta,
@@ -209,7 +226,8 @@ pub fn stand_with_rates(
         iterations += 1;
         if (g[0] - weight).abs() < 1e-300 {
             // Nothing touches: lower the body until it does.
-            u[0] -= weight / (law.stiffness * points.len() as f64) + 1e-4;
+            let k = law.normal_stiffness(Element::CmBottom, 0.0);
+            u[0] -= weight / (k * points.len() as f64) + 1e-4;
             g = pot.gradient(&u, None).0;
             continue;
         }
@@ -262,123 +280,14 @@ pub fn stand_with_rates(
         iterations,
         ..Default::default()
     };
-    for p in points {
+    for (p, &e) in points.iter().zip(body.elements) {
         let o = r * p;
-        let depth = terrain.height(x + o.x, y + o.y) - (u[0] + o.z);
-        stance.normals.push(law.normal_force(depth, 0.0));
+        let depth = pot.depth(&o, u[0]);
+        stance.normals.push(law.normal_force(e, depth, 0.0));
         stance.max_depth = stance.max_depth.max(depth);
         stance.offsets.push(o);
     }
     Some((stance, u_dot))
-}
-
-/// World velocity of each contact point from the shape's motion and the tilt rates
-/// (the body's planar twist excluded), m/s.
-pub fn drift_velocities(
-    points: &[Vector3<f64>],
-    rates: &[Vector3<f64>],
-    theta: f64,
-    stance: &Stance,
-    u_dot: &Vector3<f64>,
-) -> Vec<Vector3<f64>> {
-    let r = orientation(theta, stance.roll, stance.pitch).into_inner();
-    let (dr_roll, dr_pitch) = orientation_derivatives(theta, stance.roll, stance.pitch);
-    points
-        .iter()
-        .zip(rates)
-        .map(|(p, v)| {
-            r * v + (dr_roll * p) * u_dot[1] + (dr_pitch * p) * u_dot[2] + Vector3::z() * u_dot[0]
-        })
-        .collect()
-}
-
-/// The planar twist (V_X, V_Y, omega) that minimises the Coulomb dissipation
-/// D = sum_i mu_i N_i |u_i|, u_i = V + omega z x r_i + s_i: the quasi-static balance of
-/// friction forces and moments (a convex problem). The non-smooth |u| is replaced by
-/// sqrt(|u|^2 + eps^2) with eps taken down to `eps_min` m/s, warm-started from `guess`.
-pub fn min_dissipation(
-    weights: &[f64],
-    levers: &[Vector2<f64>],
-    drifts: &[Vector2<f64>],
-    guess: Vector3<f64>,
-    eps_min: f64,
-) -> Option<(Vector3<f64>, f64)> {
-    // Only loaded contacts take part.
-    let loaded: Vec<(f64, Vector2<f64>, Vector2<f64>)> = (0..weights.len())
-        .filter(|&i| weights[i] > 0.0)
-        .map(|i| (weights[i], levers[i], drifts[i]))
-        .collect();
-    let total: f64 = loaded.iter().map(|c| c.0).sum();
-    if total <= 0.0 {
-        return None;
-    }
-    let slip = |nu: &Vector3<f64>, c: &(f64, Vector2<f64>, Vector2<f64>)| -> Vector2<f64> {
-        Vector2::new(nu[0] - nu[2] * c.1.y, nu[1] + nu[2] * c.1.x) + c.2
-    };
-    let cost = |nu: &Vector3<f64>, eps: f64| -> f64 {
-        loaded
-            .iter()
-            .map(|c| c.0 * (slip(nu, c).norm_squared() + eps * eps).sqrt())
-            .sum()
-    };
-    let newton =
-        |mut nu: Vector3<f64>, eps: f64, max_iter: usize| -> Option<(Vector3<f64>, bool)> {
-            for _ in 0..max_iter {
-                let mut grad = Vector3::zeros();
-                let mut hess = Matrix3::zeros();
-                for c in &loaded {
-                    let u = slip(&nu, c);
-                    let rho = (u.norm_squared() + eps * eps).sqrt();
-                    let r = c.1;
-                    // d u / d nu = [[1, 0, -r_y], [0, 1, r_x]].
-                    let g2 = u * (c.0 / rho);
-                    let h2 = (Matrix2::identity() - u * u.transpose() / (rho * rho)) * (c.0 / rho);
-                    let b = nalgebra::Matrix2x3::new(1.0, 0.0, -r.y, 0.0, 1.0, r.x);
-                    grad += b.transpose() * g2;
-                    hess += b.transpose() * h2 * b;
-                }
-                if grad.norm() < 1e-12 * total {
-                    return Some((nu, true));
-                }
-                let trace = hess.trace().max(1e-300);
-                let step = (hess + Matrix3::identity() * (1e-14 * trace))
-                    .lu()
-                    .solve(&(-grad))?;
-                let c0 = cost(&nu, eps);
-                let mut alpha = 1.0;
-                let mut moved = false;
-                for _ in 0..50 {
-                    let trial = nu + step * alpha;
-                    if cost(&trial, eps) <= c0 + 1e-4 * alpha * grad.dot(&step) {
-                        nu = trial;
-                        moved = true;
-                        break;
-                    }
-                    alpha *= 0.5;
-                }
-                if !moved || (step * alpha).norm() < 1e-16 {
-                    return Some((nu, moved));
-                }
-            }
-            Some((nu, false))
-        };
-    // Straight at the smallest regularisation from the warm start; if Newton does not
-    // settle there, continuation from a smooth problem down to it.
-    let (mut nu, settled) = newton(guess, eps_min, 30)?;
-    if !settled {
-        nu = guess;
-        let mut eps = 1e-4_f64.max(eps_min);
-        loop {
-            nu = newton(nu, eps, 60)?.0;
-            if eps <= eps_min {
-                break;
-            }
-            eps = (eps * 0.01).max(eps_min);
-        }
-    }
-    nu.iter()
-        .all(|v| v.is_finite())
-        .then(|| (nu, cost(&nu, 0.0)))
 }
 
 #[cfg(test)]
@@ -399,10 +308,16 @@ mod tests {
                 )
             })
             .collect();
-        let pot = Potential {
-            terrain: t.as_ref(),
-            weight: 20.0,
+        let elements = vec![Element::CmBottom; pts.len()];
+        let body = ContactBody {
+            mass: 20.0 / GRAVITY,
             points: &pts,
+            elements: &elements,
+        };
+        let pot = Potential {
+            terrain: &t,
+            weight: 20.0,
+            body: &body,
             x: 0.0,
             y: 0.0,
             theta: 0.4,
@@ -431,39 +346,17 @@ mod tests {
             .iter()
             .map(|&(x, y)| Vector3::new(0.1 * x, 0.1 * y, -0.04))
             .collect();
-        let s = stand(t.as_ref(), 2.0, &pts, 0.0, 0.0, 0.3, None).unwrap();
+        let elements = [Element::CmBottom; 4];
+        let body = ContactBody {
+            mass: 2.0,
+            points: &pts,
+            elements: &elements,
+        };
+        let s = stand(&t, &body, (0.0, 0.0, 0.3), None).unwrap();
         let sum: f64 = s.normals.iter().sum();
         assert!((sum - 2.0 * 9.81).abs() < 1e-8);
         assert!(s.roll.abs() < 1e-12 && s.pitch.abs() < 1e-12);
         // Sinkage: 19.62 N over 4 points at 2e4 N/m: 0.245 mm.
         assert!((s.max_depth - 19.62 / 4.0 / 2e4).abs() < 1e-9);
-    }
-
-    #[test]
-    fn friction_balance_of_a_pivot_and_of_symmetric_drifts() {
-        // Two equal contacts drifting in opposite directions along x: the body stays.
-        let w = [1.0, 1.0];
-        let r = [Vector2::new(0.0, 0.1), Vector2::new(0.0, -0.1)];
-        let d = [Vector2::new(0.01, 0.0), Vector2::new(-0.01, 0.0)];
-        let (nu, _) = min_dissipation(&w, &r, &d, Vector3::zeros(), 1e-12).unwrap();
-        // Opposite drifts at +-y: a pure rotation cancels both exactly (omega = 0.1).
-        assert!(
-            nu[0].abs() < 1e-9 && nu[1].abs() < 1e-9 && (nu[2] - 0.1).abs() < 1e-6,
-            "{nu}"
-        );
-        // A heavily loaded contact sticks: the body moves so that it does not slip.
-        let w = [10.0, 1.0, 1.0];
-        let r = [
-            Vector2::new(0.0, 0.0),
-            Vector2::new(0.1, 0.0),
-            Vector2::new(-0.1, 0.0),
-        ];
-        let d = [
-            Vector2::new(0.002, 0.0),
-            Vector2::new(0.0, 0.0),
-            Vector2::new(0.0, 0.0),
-        ];
-        let (nu, _) = min_dissipation(&w, &r, &d, Vector3::zeros(), 1e-12).unwrap();
-        assert!((nu[0] + 0.002).abs() < 1e-9 && nu[1].abs() < 1e-9, "{nu}");
     }
 }

@@ -10,6 +10,7 @@ use wormesh_core::{Formation, Gait};
 use wormesh_firmware::can::{CanFrame, Message};
 use wormesh_firmware::wave::wrap;
 use wormesh_firmware::{Node, NodeConfig};
+use wormesh_robot::RobotError;
 
 /// Bus and clock settings.
 #[derive(Debug, Clone, PartialEq)]
@@ -69,8 +70,14 @@ pub struct MeshBus {
 }
 
 impl MeshBus {
-    /// The nodes of `formation` running `gait` (motor level through its mechanism).
-    pub fn new(formation: &Formation, gait: &Gait, config: BusConfig, motor: MotorParams) -> Self {
+    /// The nodes of `formation` running `gait` (motor level through its mechanism); an
+    /// error when the gait's frames cannot be sent.
+    pub fn new(
+        formation: &Formation,
+        gait: &Gait,
+        config: BusConfig,
+        motor: MotorParams,
+    ) -> Result<Self, RobotError> {
         let mut nodes = Vec::new();
         for (c, _) in formation.cells().iter().enumerate() {
             let mut jms = [None, None];
@@ -109,23 +116,9 @@ impl MeshBus {
         };
         // The gait (version 1) then the start; the master repeats both every second, so
         // a node that lost a frame catches up (a running node ignores the repeats).
-        bus.gait.push(Message::GaitGlobal {
-            version: 1,
-            w: gait.w as f32,
-            beta: gait.beta as f32,
-        });
-        for k in 0..formation.jms().len() {
-            let m = gait.motor_wave(k);
-            bus.gait.push(Message::GaitJm {
-                version: 1,
-                jm: k as u8,
-                a_m: m.map(|m| m.a_m as f32).unwrap_or(0.0),
-                delta: m.map(|m| m.delta as f32).unwrap_or(0.0),
-                psi: m.map(|m| m.psi as f32).unwrap_or(0.0),
-            });
-        }
+        bus.gait = wormesh_robot::gait_messages(formation, gait, 1)?;
         bus.gait.push(Message::Start { version: 1 });
-        bus
+        Ok(bus)
     }
 
     fn send(&mut self, m: Message) {
@@ -232,7 +225,7 @@ mod tests {
             drift,
             ..BusConfig::default()
         };
-        let mut bus = MeshBus::new(&f, &g, config, MotorParams::default());
+        let mut bus = MeshBus::new(&f, &g, config, MotorParams::default()).unwrap();
         let mut worst: f32 = 0.0;
         for k in 0..600_000 {
             bus.step();
@@ -269,7 +262,7 @@ mod tests {
     fn a_silent_bus_brakes_every_node() {
         let f = Formation::imc();
         let g = Gait::preset("fig9a", &f).unwrap();
-        let mut bus = MeshBus::new(&f, &g, BusConfig::default(), MotorParams::default());
+        let mut bus = MeshBus::new(&f, &g, BusConfig::default(), MotorParams::default()).unwrap();
         for _ in 0..2000 {
             bus.step();
         }
@@ -292,7 +285,7 @@ mod tests {
     fn motors_track_the_gait_through_the_firmware() {
         let f = Formation::imc();
         let g = Gait::preset("table3", &f).unwrap();
-        let mut bus = MeshBus::new(&f, &g, BusConfig::default(), MotorParams::default());
+        let mut bus = MeshBus::new(&f, &g, BusConfig::default(), MotorParams::default()).unwrap();
         let mut worst: f64 = 0.0;
         for k in 0..20_000 {
             bus.step();

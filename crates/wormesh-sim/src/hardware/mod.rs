@@ -1,5 +1,5 @@
-//! Driving the joints with the firmware: DC motors behind gearboxes and the CM nodes on
-//! a simulated CAN bus (latency, frame loss, per-node clock drift).
+//! The robot's hardware as the firmware drive sees it: DC motors behind gearboxes and the
+//! CM nodes on a simulated CAN bus (latency, frame loss, per-node clock drift).
 
 pub mod bus;
 pub mod motor;

@@ -1,79 +1,104 @@
-//! Terrain: the ground's geometry, friction and contact compliance.
+//! Terrain: the ground's geometry ([`Ground`]), its friction, and the contact model that
+//! turns a contact point's penetration and slip into forces ([`ContactModel`]).
 //!
-//! The engines see terrain only through [`Terrain`], so a height field or granular
-//! (resistive-force) ground can be added as another implementation without touching them.
+//! The engines see the ground only through [`Terrain`]; the spec's `kind` picks the
+//! geometry and the contact model ([`TerrainSpec`]), so a slope, a height field or a
+//! granular medium is another [`Ground`] or [`ContactModel`], not a change to every engine.
 
 mod spec;
 
 pub use spec::TerrainSpec;
 
-/// Compliant normal contact of one contact point: N = k d + c d' for depth d > 0.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ContactLaw {
-    /// Stiffness per contact point, N/m.
-    pub stiffness: f64,
-    /// Damping per contact point, N s/m (inertial mode).
-    pub damping: f64,
-}
+use crate::contact::ContactModel;
+use std::fmt::Debug;
 
-impl ContactLaw {
-    /// Normal force for depth `d` m and depth rate `d_dot` m/s, N (never pulling).
-    pub fn normal_force(&self, d: f64, d_dot: f64) -> f64 {
-        if d <= 0.0 {
-            0.0
-        } else {
-            (self.stiffness * d + self.damping * d_dot).max(0.0)
-        }
-    }
-}
-
-/// What an engine needs of the ground.
-pub trait Terrain: Send + Sync + std::fmt::Debug {
+/// The ground's shape.
+pub trait Ground: Send + Sync + Debug {
     /// A name for reports.
     fn name(&self) -> String;
     /// Ground height at (x, y), m.
     fn height(&self, x: f64, y: f64) -> f64;
-    /// Coulomb friction coefficient at (x, y).
-    fn friction(&self, x: f64, y: f64) -> f64;
-    /// The normal contact law.
-    fn contact(&self) -> ContactLaw;
-    /// Slip-velocity scale of regularised friction (inertial mode), m/s.
-    fn slip_scale(&self) -> f64;
-    /// Whether the ground is the plane z = 0 with uniform friction (what the joint-level
-    /// engine can model so far).
-    fn is_flat(&self) -> bool {
-        false
+    /// The height of the ground if it is one horizontal plane (what the joint-level
+    /// engine can model so far), else None.
+    fn plane_height(&self) -> Option<f64> {
+        None
     }
 }
 
-/// Flat, uniform ground at z = 0.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Flat {
-    /// Coulomb friction coefficient.
-    pub friction: f64,
-    /// Normal contact law.
-    pub contact: ContactLaw,
-    /// Regularisation of friction in the inertial mode, m/s.
-    pub slip_scale: f64,
-}
+/// The horizontal plane z = 0.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Flat;
 
-impl Terrain for Flat {
+impl Ground for Flat {
     fn name(&self) -> String {
-        format!("flat (mu = {})", self.friction)
+        "flat".into()
     }
     fn height(&self, _x: f64, _y: f64) -> f64 {
         0.0
     }
-    fn friction(&self, _x: f64, _y: f64) -> f64 {
+    fn plane_height(&self) -> Option<f64> {
+        Some(0.0)
+    }
+}
+
+/// What an engine needs of the ground: geometry, friction, contact law.
+#[derive(Debug)]
+pub struct Terrain {
+    ground: Box<dyn Ground>,
+    friction: f64,
+    contact: Box<dyn ContactModel>,
+    slip_scale: f64,
+}
+
+impl Terrain {
+    /// Ground `ground` with uniform Coulomb coefficient `friction`, contact model
+    /// `contact`, and slip scale `slip_scale` m/s of regularised friction (inertial mode).
+    pub fn new(
+        ground: Box<dyn Ground>,
+        friction: f64,
+        contact: Box<dyn ContactModel>,
+        slip_scale: f64,
+    ) -> Self {
+        Self {
+            ground,
+            friction,
+            contact,
+            slip_scale,
+        }
+    }
+
+    /// A name for reports.
+    pub fn name(&self) -> String {
+        format!("{} (mu = {})", self.ground.name(), self.friction)
+    }
+
+    /// Ground height at (x, y), m.
+    pub fn height(&self, x: f64, y: f64) -> f64 {
+        self.ground.height(x, y)
+    }
+
+    /// Friction coefficient at (x, y).
+    pub fn friction(&self, _x: f64, _y: f64) -> f64 {
         self.friction
     }
-    fn contact(&self) -> ContactLaw {
-        self.contact
+
+    /// The friction coefficient if it is the same everywhere.
+    pub fn uniform_friction(&self) -> Option<f64> {
+        Some(self.friction)
     }
-    fn slip_scale(&self) -> f64 {
+
+    /// The ground's geometry.
+    pub fn ground(&self) -> &dyn Ground {
+        self.ground.as_ref()
+    }
+
+    /// The contact model.
+    pub fn contact(&self) -> &dyn ContactModel {
+        self.contact.as_ref()
+    }
+
+    /// Slip-velocity scale of regularised friction (inertial mode), m/s.
+    pub fn slip_scale(&self) -> f64 {
         self.slip_scale
-    }
-    fn is_flat(&self) -> bool {
-        true
     }
 }

@@ -1,6 +1,7 @@
 //! The terrain spec (TOML).
 
-use super::{ContactLaw, Flat, Terrain};
+use super::{Flat, Terrain};
+use crate::contact::Coulomb;
 use serde::Deserialize;
 use wormesh_core::error::{check_range, SpecError};
 
@@ -17,7 +18,8 @@ pub const DEFAULT_SLIP_SCALE_MM_S: f64 = 0.01;
 #[derive(Debug, Clone, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TerrainSpec {
-    /// `flat` (the only kind so far).
+    /// `flat` (the only kind so far): the plane z = 0, Coulomb friction, spring-damper
+    /// contacts.
     pub kind: Option<String>,
     /// Coulomb friction coefficient.
     pub friction: Option<f64>,
@@ -39,7 +41,7 @@ impl TerrainSpec {
     }
 
     /// The validated terrain.
-    pub fn build(&self) -> Result<Box<dyn Terrain>, SpecError> {
+    pub fn build(&self) -> Result<Terrain, SpecError> {
         let kind = self.kind.as_deref().unwrap_or("flat");
         if kind != "flat" {
             return Err(SpecError::unknown("terrain kind", "kind", kind, &["flat"]));
@@ -73,14 +75,15 @@ impl TerrainSpec {
             100.0,
             "mm/s",
         )?;
-        Ok(Box::new(Flat {
+        Ok(Terrain::new(
+            Box::new(Flat),
             friction,
-            contact: ContactLaw {
+            Box::new(Coulomb {
                 stiffness: stiffness * 1e3,
                 damping,
-            },
-            slip_scale: slip * 1e-3,
-        }))
+            }),
+            slip * 1e-3,
+        ))
     }
 }
 
@@ -92,7 +95,7 @@ mod tests {
     fn defaults_and_errors() {
         let t = TerrainSpec::default().build().unwrap();
         assert_eq!(t.friction(1.0, 2.0), DEFAULT_FRICTION);
-        assert_eq!(t.contact().stiffness, 2e4);
+        assert_eq!(t.contact().linear_spring(), Some((2e4, 40.0)));
         let err = TerrainSpec::from_toml("friction = -1.0")
             .unwrap()
             .build()

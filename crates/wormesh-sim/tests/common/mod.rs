@@ -1,15 +1,12 @@
-//! The paper's claims (DESIGN.md section 5, C1-C5) and the symmetry checks, written once
-//! for every engine: each takes the engine's `run(preset, sets)`.
+//! Helpers of the engine tests: a preset with `NAME=VALUE` settings run on the 3x3
+//! composition, summarised over the cycles after the first.
 
 #![allow(dead_code)] // each test file uses its own selection
 
 use wormesh_core::analysis::{summarize, MotionSummary};
 use wormesh_core::trajectory::Trajectory;
-use wormesh_core::{Formation, Gait, GaitSpec};
-use wormesh_sim::{SimConfig, Simulation, TerrainSpec};
-
-/// A run of a preset with `NAME=VALUE` settings.
-pub type Run<'a> = &'a dyn Fn(&str, &[&str]) -> MotionSummary;
+use wormesh_core::{Formation, Gait, GaitSequence, GaitSpec};
+use wormesh_sim::{EngineConfig, RunConfig, Simulation, TerrainSpec};
 
 pub fn spec(preset: &str, sets: &[&str]) -> GaitSpec {
     let mut s = wormesh_core::gait::presets::spec("gait", preset).unwrap();
@@ -19,99 +16,46 @@ pub fn spec(preset: &str, sets: &[&str]) -> GaitSpec {
     s
 }
 
-/// Runs `spec` on the IMC with `config` (any mode) over `terrain`.
+/// Runs `spec` on the IMC with `engine` over `terrain`.
 pub fn run_config(
     spec: &GaitSpec,
-    config: SimConfig,
+    engine: &EngineConfig,
+    run: RunConfig,
     terrain: TerrainSpec,
 ) -> (MotionSummary, Trajectory) {
     let f = Formation::imc();
     let g = Gait::resolve(spec, &f).unwrap();
+    let period = g.period();
     let terrain = terrain.build().unwrap();
-    let model = config.body_model(&f, &g);
-    let mut sim = Simulation::with(&f, &g, terrain.as_ref(), model.as_ref(), config).unwrap();
-    while !sim.done() {
-        sim.step().unwrap();
-    }
+    let mut sim = Simulation::new(&f, Box::new(g), &terrain, engine, run).unwrap();
+    sim.run(|_| true).unwrap();
     (
-        summarize(&sim.trajectory, g.period(), 1).unwrap(),
+        summarize(&sim.trajectory, period, 1).unwrap(),
         sim.trajectory,
     )
 }
 
+/// `cycles` cycles of a preset on `engine`, default terrain and step.
+pub fn run_preset(
+    engine: &EngineConfig,
+    preset: &str,
+    sets: &[&str],
+    cycles: f64,
+) -> MotionSummary {
+    let run = RunConfig { cycles, dt: None };
+    run_config(&spec(preset, sets), engine, run, TerrainSpec::default()).0
+}
+
 pub fn displacement(s: &MotionSummary, body: &str) -> f64 {
-    s.per_cycle_displacement
-        .iter()
-        .find(|(n, _)| n == body)
-        .unwrap()
-        .1
-}
-
-/// C1: the pedal wave moves along the chains only.
-pub fn c1_pedal_moves_along_the_chains(run: Run) {
-    let s = run("pedal", &[]);
-    assert!(s.v_y.abs() > 1e-4, "{s:?}");
-    assert!(s.v_x.abs() < 0.05 * s.v_y.abs(), "{s:?}");
-}
-
-/// C2: beta = pi moves across the chains only, towards x < 0 for sigma = 0.5 pi.
-pub fn c2_beta_pi_moves_across_the_chains(run: Run) {
-    for name in ["table2", "fig9e"] {
-        let s = run(name, &[]);
-        assert!(s.v_x.abs() > 1e-4, "{name}: {s:?}");
-        assert!(s.v_y.abs() < 0.05 * s.v_x.abs(), "{name}: {s:?}");
-        // sigma = 0.5 pi moves towards x < 0 (the paper's Fig. 9 statement).
-        assert!(s.v_x < 0.0, "{name}");
-    }
-}
-
-/// C3: flipping sigma flips v_x.
-pub fn c3_flipping_sigma_flips_v_x(run: Run) {
-    for name in ["fig9a", "table3"] {
-        let a = run(name, &[]);
-        let b = run(name, &["sigma=1.5pi"]);
-        assert!(a.v_x * b.v_x < 0.0, "{name}: {} vs {}", a.v_x, b.v_x);
-    }
-}
-
-/// C4: omnidirectional motion; more A_h turns it towards the transverse.
-pub fn c4_omnidirectional_and_more_a_h_turns_transverse(run: Run) {
-    let a = run("table3", &[]);
-    assert!(a.v_x.abs() > 1e-4 && a.v_y.abs() > 1e-4, "{a:?}");
-    let b = run("table3", &["Delta=0.4pi"]);
-    let from_chains = |s: &MotionSummary| s.v_x.abs().atan2(s.v_y.abs());
-    assert!(
-        from_chains(&b) > from_chains(&a),
-        "{} vs {}",
-        from_chains(&b),
-        from_chains(&a)
-    );
-}
-
-/// C5: unequal A_h turns; the side with the larger A_h travels further.
-pub fn c5_unequal_a_h_turns_and_the_larger_side_travels_further(run: Run) {
-    let s = run("table4", &[]);
-    assert!(s.heading_per_cycle.abs() > 1e-3, "{s:?}");
-    assert!(s.turning_radius.is_some());
-    // Y-chains: first JMs (A_h 0.192 pi) at the M1j ends, second (0.048 pi) at the M3j ends.
-    for j in 1..=3 {
-        let (first, last) = (
-            displacement(&s, &format!("M1{j}")),
-            displacement(&s, &format!("M3{j}")),
-        );
-        assert!(first > last, "column {j}: {first} vs {last}");
-    }
-    // The turning rate grows with the difference.
-    let smaller = run("table4", &["Delta1=0.25pi"]);
-    assert!(smaller.heading_per_cycle.abs() < s.heading_per_cycle.abs());
+    s.travel(body).unwrap()
 }
 
 /// Mirror symmetry: the pitch-only beta = pi gait drifts less than `tolerance` of the
 /// pedal gait's travel per cycle.
-pub fn pitch_only_beta_pi_does_not_drift(run: Run, tolerance: f64) {
-    let pedal = run("pedal", &[]);
+pub fn pitch_only_beta_pi_does_not_drift(engine: &EngineConfig, cycles: f64, tolerance: f64) {
+    let pedal = run_preset(engine, "pedal", &[], cycles);
     let reference = displacement(&pedal, "COM");
-    let s = run("pedal", &["beta=pi"]);
+    let s = run_preset(engine, "pedal", &["beta=pi"], cycles);
     let period = Gait::preset("pedal", &Formation::imc()).unwrap().period();
     for v in [s.v_x, s.v_y] {
         assert!(
@@ -121,33 +65,39 @@ pub fn pitch_only_beta_pi_does_not_drift(run: Run, tolerance: f64) {
     }
 }
 
-/// The #[test] functions of C1-C5 for an engine's `run(preset, sets)`.
-macro_rules! claim_tests {
-    ($run:expr) => {
-        #[test]
-        fn c1_pedal_moves_along_the_chains() {
-            common::c1_pedal_moves_along_the_chains(&$run);
-        }
-
-        #[test]
-        fn c2_beta_pi_moves_across_the_chains() {
-            common::c2_beta_pi_moves_across_the_chains(&$run);
-        }
-
-        #[test]
-        fn c3_flipping_sigma_flips_v_x() {
-            common::c3_flipping_sigma_flips_v_x(&$run);
-        }
-
-        #[test]
-        fn c4_omnidirectional_and_more_a_h_turns_transverse() {
-            common::c4_omnidirectional_and_more_a_h_turns_transverse(&$run);
-        }
-
-        #[test]
-        fn c5_unequal_a_h_turns_and_the_larger_side_travels_further() {
-            common::c5_unequal_a_h_turns_and_the_larger_side_travels_further(&$run);
-        }
+/// fig9a, then (from t = 3 cycles) its twin on the X-chains, through the flat pose over
+/// one cycle: the trajectory of every body stays continuous, and after the change the
+/// mesh moves as the X-chain gait alone does (its travel per cycle within 5 %).
+pub fn a_change_of_active_chains_runs_smoothly(engine: &EngineConfig, tolerance: f64) {
+    let f = Formation::imc();
+    let a = Gait::preset("fig9a", &f).unwrap();
+    let b = Gait::resolve(&spec("fig9a", &["active=x"]), &f).unwrap();
+    let period = a.period();
+    let mut schedule = GaitSequence::new(a);
+    schedule.change_to(b.clone(), 3.0 * period, period).unwrap();
+    let terrain = TerrainSpec::default().build().unwrap();
+    let run = RunConfig {
+        cycles: 7.0,
+        dt: None,
     };
+    let mut sim = Simulation::new(&f, Box::new(schedule), &terrain, engine, run).unwrap();
+    sim.run(|_| true).unwrap();
+    let tr = &sim.trajectory;
+    let step = (0..tr.len() - 1)
+        .flat_map(|k| tr.row(k).iter().zip(tr.row(k + 1)))
+        .map(|(p, q)| (p[0] - q[0]).hypot(p[1] - q[1]))
+        .fold(0.0, f64::max);
+    // The CMs move at most a few mm/s and swing a few tens of mm per cycle: no sample
+    // jumps by more than 1 mm.
+    assert!(step < 1e-3, "largest step between samples {step} m");
+    // The last three cycles against the X-chain gait on its own (after its first cycle).
+    let mut tail = tr.clone();
+    let keep = tr.t.iter().position(|&t| t >= 4.0 * period - 1e-9).unwrap();
+    tail.t.drain(..keep);
+    tail.heading.drain(..keep);
+    tail.xy.drain(..keep * tr.bodies.len());
+    let after = summarize(&tail, period, 0).unwrap();
+    let alone = run_preset(engine, "fig9a", &["active=x"], 4.0);
+    let (x, y) = (displacement(&after, "COM"), displacement(&alone, "COM"));
+    assert!((x - y).abs() < tolerance * y, "{x} vs {y} m per cycle");
 }
-pub(crate) use claim_tests;

@@ -1,16 +1,17 @@
-//! What moves the driven hinges: ideal servos, or the firmware nodes on the simulated CAN
-//! bus through DC motors and the JM's differential (issue: the robot's control stack).
+//! The actuation of the driven hinges: ideal servos, or the firmware nodes on the
+//! simulated CAN bus through DC motors and the JM's differential ([`crate::hardware`]).
 //!
-//! Firmware drive: one node per CM ([`crate::drive::MeshBus`]) runs its PID loops on the
+//! Firmware drive: one node per CM ([`crate::hardware::MeshBus`]) runs its PID loops on the
 //! motors of the active JMs it owns. The ideal differential turns the two motor angles
 //! into each universal joint's pitch = (phi_1 + phi_2) / (4 * 4.8) and yaw =
 //! (phi_2 - phi_1) / (4 * 4.8) (per joint: half the per-JM angles of
 //! [`MotorWave::ideal_joint_angles`]). The gear train between the motors and the hinges is
 //! a stiff spring-damper (the engine's servo gains); its torque on the hinges, reflected
 //! through the differential, is the motors' load (virtual work). Inactive JMs keep the
-//! servo model (pitch held, yaw held softly: DESIGN.md section 1).
+//! servo model (pitch held, yaw held softly: docs/model.md, "1. The robot").
 
-use crate::drive::{BusConfig, MeshBus, MotorParams};
+use crate::hardware::{BusConfig, MeshBus, MotorParams};
+use crate::simulation::SimError;
 use wormesh_core::formation::HingeKind;
 use wormesh_core::gait::{MotorWave, GEAR_RATIO};
 use wormesh_core::{Formation, Gait};
@@ -40,7 +41,7 @@ impl Drive {
 
 /// The state of one driven hinge as the drive sees it.
 #[derive(Debug, Clone, Copy)]
-pub(super) struct HingeState {
+pub(crate) struct HingeState {
     /// JM index.
     pub jm: usize,
     /// Pitch or yaw.
@@ -52,7 +53,7 @@ pub(super) struct HingeState {
 }
 
 /// The firmware nodes and their motors.
-pub(super) struct Firmware {
+pub(crate) struct Firmware {
     bus: MeshBus,
     /// (node, slot) of each JM's motors; None for JMs no node drives.
     slots: Vec<Option<(usize, usize)>>,
@@ -73,22 +74,26 @@ impl Firmware {
         motor: MotorParams,
         stiffness: f64,
         damping: f64,
-    ) -> Self {
+    ) -> Result<Self, SimError> {
         // The load inertia comes from the bodies now.
         let motor = MotorParams {
             load_inertia: 0.0,
             ..motor
         };
-        let bus = MeshBus::new(formation, gait, bus, motor);
+        let bus = MeshBus::new(formation, gait, bus, motor).map_err(|e| SimError::Config {
+            field: "gait".into(),
+            value: gait.name.clone(),
+            allowed: format!("a gait the CAN bus can carry ({e})"),
+        })?;
         let slots = (0..formation.jms().len())
             .map(|k| gait.wave(k).and(bus.slot_of(k)))
             .collect();
-        Self {
+        Ok(Self {
             bus,
             slots,
             stiffness,
             damping,
-        }
+        })
     }
 
     /// Whether JM `jm`'s pitch and yaw come from its motors.
@@ -181,7 +186,8 @@ mod tests {
             MotorParams::default(),
             300.0,
             3.0,
-        );
+        )
+        .unwrap();
         let mut worst: f64 = 0.0;
         let mut amplitude: f64 = 0.0;
         for step in 0..2000 {

@@ -10,109 +10,11 @@
 //! dense mass matrix costs each link the square of the multibody's degrees of freedom,
 //! and a ball joint is one link where three hinges are three.
 
+use super::hinge::Hinge;
 use super::RapierConfig;
 use rapier3d_f64::prelude::*;
-use wormesh_core::formation::{Direction, HingeKind};
-use wormesh_core::gait::JointTargets;
-use wormesh_core::{Formation, Gait};
-
-/// Stiffness of the stops of the spring hinges, N m/rad.
-const STOP_STIFFNESS: f64 = 300.0;
-
-/// One hinge of the mesh: an axis of the ball joint at a JM end.
-#[derive(Debug, Clone)]
-pub(super) struct Hinge {
-    /// The multibody joint of its JM end (shared by the end's three hinges).
-    pub handle: MultibodyJointHandle,
-    /// The JM it belongs to.
-    pub jm: usize,
-    /// Roll, yaw or pitch.
-    pub kind: HingeKind,
-    /// Whether it follows the gait (pitch and yaw of an active JM, pitch of an inactive
-    /// one held at zero) rather than being a spring (rolls, inactive yaw).
-    pub driven: bool,
-    /// Stiffness of its servo or spring, N m/rad (positive: the specs' ranges).
-    pub stiffness: f64,
-    /// Its damping, N m s/rad.
-    pub damping: f64,
-    /// The end's roll, yaw and pitch axes in the CM's frame, in the order they act.
-    axes: [Vector; 3],
-    /// Which of them this hinge is.
-    index: usize,
-    /// The index of the ball joint's axis it acts on and the hinge axis's sign along it.
-    motor: (usize, f64),
-    /// Its stop, rad (springs only).
-    limit: Option<f64>,
-}
-
-/// The angles (a1, a2, a3) of `rot` = R(axes[0], a1) R(axes[1], a2) R(axes[2], a3) for
-/// three orthogonal unit axes, rad.
-fn angles(rot: Rotation, axes: &[Vector; 3]) -> [f64; 3] {
-    let b = Matrix::from_cols(axes[0], axes[1], axes[2]);
-    let r = b.transpose() * Matrix::from_quat(rot) * b;
-    // In the axes' basis r = Rx(a1) Ry(a2) Rz(a3), angles negated if the basis is
-    // left-handed.
-    let s = b.determinant().signum();
-    let (c0, c1, c2) = (r.x_axis, r.y_axis, r.z_axis);
-    let a2 = c2.x.clamp(-1.0, 1.0).asin();
-    let a1 = (-c2.y).atan2(c2.z);
-    let a3 = (-c1.x).atan2(c0.x);
-    [s * a1, s * a2, s * a3]
-}
-
-impl Hinge {
-    fn angle(&self, joint: &MultibodyJoint) -> f64 {
-        angles(joint.joint_rot(), &self.axes)[self.index]
-    }
-
-    /// Angle and rate of the hinge in `world`, rad and rad/s (the rate: the end's
-    /// relative angular velocity along the hinge's axis).
-    pub fn state(&self, world: &PhysicsWorld) -> Option<(f64, f64)> {
-        let (mb, link) = world.multibody_joints.get(self.handle)?;
-        let l = mb.link(link)?;
-        let (k, sign) = self.motor;
-        let rate = mb.joint_velocity(l).get(k).copied()?;
-        Some((self.angle(l.joint()), sign * rate))
-    }
-
-    /// Drives the hinge in `world` towards angle `target` rad at rate `rate` rad/s: a
-    /// spring of `stiffness` and `damping` (servo or passive spring) integrated
-    /// implicitly in the multibody's dynamics (no constraint row). The ball joint's
-    /// coordinates integrate its angular velocity and drift from the hinge angles, so
-    /// the spring's rest is the current coordinate plus the angle's error; the damping
-    /// acts on the joint's rate, so the rest leads by `damping / stiffness * rate`.
-    pub fn set_motor(&self, world: &mut PhysicsWorld, target: f64, rate: f64) {
-        let Some(l) = world
-            .multibody_joints
-            .get_mut(self.handle)
-            .and_then(|(mb, link)| mb.link_mut(link))
-        else {
-            return;
-        };
-        let (k, sign) = self.motor;
-        let angle = self.angle(&l.joint);
-        let offset = l.joint.coords()[3 + k] - sign * angle;
-        let lead = self.damping / self.stiffness * rate;
-        let (mut stiffness, mut rest) = (self.stiffness, target + lead);
-        // Past its stop, a spring hinge also meets the stop's spring, whose rest is the
-        // stop: a soft stop without a constraint row.
-        if let Some(limit) = self.limit.filter(|&limit| angle.abs() > limit) {
-            let stop = limit.copysign(angle);
-            rest = (stiffness * rest + STOP_STIFFNESS * stop) / (stiffness + STOP_STIFFNESS);
-            stiffness += STOP_STIFFNESS;
-        }
-        l.joint.set_spring(3 + k, stiffness, offset + sign * rest);
-    }
-
-    /// The gait's angle of this hinge at time `t` s, rad (springs: 0).
-    pub fn target(&self, gait: &Gait, t: f64) -> f64 {
-        match (gait.targets(self.jm, t), self.kind) {
-            (JointTargets::Active { pitch, .. }, HingeKind::Pitch) => pitch,
-            (JointTargets::Active { yaw, .. }, HingeKind::Yaw) => yaw,
-            _ => 0.0,
-        }
-    }
-}
+use wormesh_core::formation::Direction;
+use wormesh_core::Formation;
 
 /// A weld closing a JM at its middle: the anchor points in each half's frame.
 #[derive(Debug, Clone)]
@@ -132,6 +34,27 @@ pub(super) struct Mesh {
     pub welds: Vec<Weld>,
     /// The ground's collider.
     pub ground: ColliderHandle,
+    /// The chains the hinges' roles are set for.
+    pub active: Direction,
+}
+
+impl Mesh {
+    /// Sets every hinge's role for the chains along `active` ([`Hinge::set_role`]) and
+    /// its damping.
+    pub fn set_active(
+        &mut self,
+        world: &mut PhysicsWorld,
+        formation: &Formation,
+        active: Direction,
+        config: &RapierConfig,
+    ) {
+        for h in &mut self.hinges {
+            let on = formation.jms()[h.jm].direction == active;
+            h.set_role(on, &formation.morphology, config);
+        }
+        set_damping(world, &self.hinges);
+        self.active = active;
+    }
 }
 
 fn vector(a: [f64; 3]) -> Vector {
@@ -158,11 +81,10 @@ fn build_order(formation: &Formation) -> Vec<usize> {
 }
 
 /// Builds the flat mesh of `formation` standing on the ground plane z = 0 of friction
-/// `friction`, hinges set up for `gait`.
+/// `friction`, hinges in the roles of Y-chain gaits (see [`Mesh::set_active`]).
 pub(super) fn build(
     world: &mut PhysicsWorld,
     formation: &Formation,
-    gait: &Gait,
     friction: f64,
     config: &RapierConfig,
 ) -> Mesh {
@@ -205,7 +127,6 @@ pub(super) fn build(
     let mut welds = Vec::new();
     for jm_index in build_order(formation) {
         let jm = &formation.jms()[jm_index];
-        let active = gait.wave(jm_index).is_some();
         let mut halves = Vec::new();
         for (end, cell) in [(0, jm.from), (1, jm.to)] {
             let reversed = end == 1;
@@ -233,36 +154,23 @@ pub(super) fn build(
             let specs = jm.end_hinges(end, reversed);
             let axes = specs.clone().map(|s| vector(s.axis));
             for (index, spec) in specs.iter().enumerate() {
-                // Stops on the springs only: the servos' targets are checked against
-                // their range when the gait is read.
-                let (limit, (stiffness, damping)) = match spec.kind {
-                    HingeKind::Roll => (
-                        Some(m.roll_limit),
-                        (m.roll_stiffness, config.passive_damping),
-                    ),
-                    HingeKind::Yaw if !active => (
-                        Some(m.yaw_limit),
-                        (m.yaw_hold_stiffness, config.passive_damping),
-                    ),
-                    HingeKind::Yaw | HingeKind::Pitch => {
-                        (None, (config.servo_stiffness, config.servo_damping))
-                    }
-                };
                 let k = (0..3)
                     .max_by(|&i, &j| spec.axis[i].abs().total_cmp(&spec.axis[j].abs()))
                     .unwrap_or(0);
-                hinges.push(Hinge {
+                let mut hinge = Hinge {
                     handle,
                     jm: jm_index,
                     kind: spec.kind,
-                    driven: limit.is_none(),
-                    stiffness,
-                    damping,
+                    driven: false,
+                    stiffness: 0.0,
+                    damping: 0.0,
                     axes,
                     index,
                     motor: (k, spec.axis[k].signum()),
-                    limit,
-                });
+                    limit: None,
+                };
+                hinge.set_role(jm.direction == Direction::Y, m, config);
+                hinges.push(hinge);
             }
             halves.push((half, d * e));
         }
@@ -283,6 +191,7 @@ pub(super) fn build(
         hinges,
         welds,
         ground,
+        active: Direction::Y,
     }
 }
 
@@ -304,6 +213,7 @@ fn set_damping(world: &mut PhysicsWorld, hinges: &[Hinge]) {
 
 #[cfg(test)]
 mod tests {
+    use super::super::hinge::angles;
     use super::*;
 
     #[test]

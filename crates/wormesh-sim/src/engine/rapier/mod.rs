@@ -1,7 +1,7 @@
 //! The joint-level engine: every CM and JM link a rigid body in rapier3d, with the
-//! universal joints (pitch, yaw) and passive spring roll hinges of DESIGN.md section 1,
-//! servo or firmware-driven joints, and the terrain's friction and contact compliance
-//! (docs/simulation.md, "The joint-level engine").
+//! universal joints (pitch, yaw) and passive spring roll hinges of the robot
+//! (docs/model.md, "1. The robot"), servo or firmware-driven joints, and the terrain's
+//! friction and contact compliance (docs/simulation.md, "The joint-level engine").
 //!
 //! Solver: small multibodies (one per CM, [`mesh`]) closed by impulse welds; each step is
 //! split into substeps of at most `substep` s, each with `iterations` Gauss-Seidel
@@ -11,18 +11,22 @@
 //! millimetres, below rapier's recycling tolerance); speculative contacts within 2 mm,
 //! no continuous collision detection.
 
-mod drive;
+mod actuation;
+mod hinge;
 mod mesh;
 
-pub use drive::Drive;
+pub use actuation::Drive;
 
-use super::{ContactStats, Engine, JointStats, SimError};
-use crate::drive::{BusConfig, MotorParams};
+use crate::engine::Engine;
+use crate::hardware::{BusConfig, MotorParams};
+use crate::simulation::{ContactStats, Diagnostics, JointStats, SimError};
 use crate::terrain::Terrain;
-use drive::{Firmware, HingeState};
+use actuation::{Firmware, HingeState};
 use mesh::Mesh;
 use rapier3d_f64::prelude::*;
-use wormesh_core::{Formation, Gait};
+use wormesh_core::gait::JointTargets;
+use wormesh_core::schedule::GaitSchedule;
+use wormesh_core::{Formation, GRAVITY};
 
 /// Settings of the joint-level engine.
 #[derive(Debug, Clone, PartialEq)]
@@ -130,12 +134,15 @@ impl Rms {
     }
 }
 
-pub(super) struct Rapier<'a> {
-    gait: &'a Gait,
+/// The joint-level engine.
+pub struct Rapier<'a> {
+    formation: &'a Formation,
     config: RapierConfig,
     world: PhysicsWorld,
     mesh: Mesh,
     firmware: Option<Firmware>,
+    /// The first gait's period, s (the ramp and the tracking start count in it).
+    period: f64,
     /// CM positions of the flat mesh relative to their centroid, m.
     flat: Vec<[f64; 2]>,
     tracking: Rms,
@@ -145,28 +152,35 @@ pub(super) struct Rapier<'a> {
 }
 
 impl<'a> Rapier<'a> {
-    pub(super) fn new(
+    /// The engine for `formation` on `terrain`: the flat mesh standing on the ground.
+    pub fn new(
         formation: &'a Formation,
-        gait: &'a Gait,
-        terrain: &dyn Terrain,
+        terrain: &'a Terrain,
         config: &RapierConfig,
-        dt: f64,
     ) -> Result<Self, SimError> {
         config.check()?;
-        if !terrain.is_flat() {
-            return Err(SimError::Config {
-                field: "terrain".into(),
-                value: terrain.name(),
-                allowed: "flat ground (the joint-level engine has no height field yet)".into(),
-            });
+        let unsupported = |allowed: &str| SimError::Config {
+            field: "terrain".into(),
+            value: terrain.name(),
+            allowed: allowed.into(),
+        };
+        if terrain.ground().plane_height() != Some(0.0) {
+            return Err(unsupported(
+                "flat ground (the joint-level engine has no height field yet)",
+            ));
         }
+        let friction = terrain.uniform_friction().ok_or_else(|| {
+            unsupported("uniform friction (the joint-level engine has no friction patches yet)")
+        })?;
+        let (stiffness, damping) = terrain
+            .contact()
+            .linear_spring()
+            .ok_or_else(|| unsupported("a spring-damper contact model (rapier's soft contacts)"))?;
         let mut world = PhysicsWorld {
-            gravity: Vector::new(0.0, 0.0, -9.81),
+            gravity: Vector::new(0.0, 0.0, -GRAVITY),
             ..PhysicsWorld::default()
         };
         let p = &mut world.integration_parameters;
-        p.dt = dt;
-        p.num_solver_iterations = (dt / config.substep).ceil().max(1.0) as usize;
         p.num_internal_pgs_iterations = config.iterations;
         p.contact_recycling = false;
         // The robot moves well under a millimetre per step: speculative contacts within
@@ -176,32 +190,12 @@ impl<'a> Rapier<'a> {
         p.max_ccd_substeps = 0;
         // The terrain's contact law as the ground contact's spring: natural frequency and
         // damping ratio of the robot's weight shared by the CMs' bottom corners.
-        let law = terrain.contact();
-        let m = &formation.morphology;
-        let mass =
-            formation.cells().len() as f64 * m.cm_mass + formation.jms().len() as f64 * m.jm_mass;
-        let per_point = mass / (4 * formation.cells().len()) as f64;
-        let omega = (law.stiffness / per_point).sqrt();
-        let zeta = law.damping / (2.0 * (law.stiffness * per_point).sqrt());
+        let per_point = formation.mass() / (4 * formation.cells().len()) as f64;
+        let omega = (stiffness / per_point).sqrt();
+        let zeta = damping / (2.0 * (stiffness * per_point).sqrt());
         p.static_contact_softness =
             SpringCoefficients::new(omega / std::f64::consts::TAU, zeta.max(0.05));
-        let mesh = mesh::build(
-            &mut world,
-            formation,
-            gait,
-            terrain.friction(0.0, 0.0),
-            config,
-        );
-        let firmware = (config.drive == Drive::Firmware).then(|| {
-            Firmware::new(
-                formation,
-                gait,
-                config.bus.clone(),
-                config.motor,
-                config.servo_stiffness,
-                config.servo_damping,
-            )
-        });
+        let mesh = mesh::build(&mut world, formation, friction, config);
         let centroid = |c: &[[f64; 2]]| {
             let n = c.len().max(1) as f64;
             let s = c.iter().fold([0.0, 0.0], |a, p| [a[0] + p[0], a[1] + p[1]]);
@@ -213,11 +207,12 @@ impl<'a> Rapier<'a> {
         let o = centroid(&flat);
         let flat = flat.iter().map(|p| [p[0] - o[0], p[1] - o[1]]).collect();
         Ok(Self {
-            gait,
+            formation,
             config: config.clone(),
             world,
             mesh,
-            firmware,
+            firmware: None,
+            period: 1.0,
             flat,
             tracking: Rms::default(),
             gap: Rms::default(),
@@ -236,8 +231,8 @@ impl<'a> Rapier<'a> {
     }
 
     /// Sets every hinge motor for the step from `t` to `t1`.
-    fn drive(&mut self, t: f64, t1: f64) {
-        let period = self.gait.period();
+    fn drive(&mut self, schedule: &dyn GaitSchedule, t: f64, t1: f64) {
+        let period = self.period;
         let ramp = |t: f64| {
             if self.config.ramp_cycles <= 0.0 {
                 1.0
@@ -270,8 +265,8 @@ impl<'a> Rapier<'a> {
                     fw.command(h.jm, h.kind).unwrap_or((0.0, 0.0))
                 }
                 _ if h.driven => {
-                    let a = h.target(self.gait, t) * ramp(t);
-                    let b = h.target(self.gait, t1) * ramp(t1);
+                    let a = h.target(schedule, t) * ramp(t);
+                    let b = h.target(schedule, t1) * ramp(t1);
                     (b, (b - a) / (t1 - t))
                 }
                 _ => (0.0, 0.0),
@@ -282,17 +277,18 @@ impl<'a> Rapier<'a> {
 
     /// Tracking of the driven hinges of the active JMs against Eq. 1 (firmware drive: the
     /// mechanism's angles of the gait's motor wave) and the welds' gaps.
-    fn measure(&mut self, t: f64) {
-        if t > self.gait.period() * self.config.ramp_cycles.max(1.0) {
+    fn measure(&mut self, schedule: &dyn GaitSchedule, t: f64) {
+        if t > self.period * self.config.ramp_cycles.max(1.0) {
             for h in &self.mesh.hinges {
-                if !(h.driven && self.gait.wave(h.jm).is_some()) {
+                let active = matches!(schedule.targets(h.jm, t), JointTargets::Active { .. });
+                if !(h.driven && active) {
                     continue;
                 }
                 let target = match &self.firmware {
                     Some(fw) if fw.drives(h.jm) => {
-                        Firmware::mechanism_target(self.gait, h.jm, h.kind, t)
+                        Firmware::mechanism_target(schedule.first(), h.jm, h.kind, t)
                     }
-                    _ => h.target(self.gait, t),
+                    _ => h.target(schedule, t),
                 };
                 if let Some((q, _)) = h.state(&self.world) {
                     self.tracking.add(q - target);
@@ -345,13 +341,57 @@ impl<'a> Rapier<'a> {
 }
 
 impl Engine for Rapier<'_> {
-    fn start(&mut self) -> Result<(), SimError> {
+    fn name(&self) -> String {
+        format!("rapier engine, {}", self.config.drive.name())
+    }
+
+    fn default_dt(&self, period: f64) -> f64 {
+        self.config.default_dt(period)
+    }
+
+    fn start(&mut self, schedule: &dyn GaitSchedule, dt: f64) -> Result<(), SimError> {
+        let gait = schedule.first();
+        self.period = gait.period();
+        let p = &mut self.world.integration_parameters;
+        p.dt = dt;
+        p.num_solver_iterations = (dt / self.config.substep).ceil().max(1.0) as usize;
+        self.mesh
+            .set_active(&mut self.world, self.formation, gait.active, &self.config);
+        self.firmware = match self.config.drive {
+            Drive::Servo => None,
+            Drive::Firmware => Some(Firmware::new(
+                self.formation,
+                gait,
+                self.config.bus.clone(),
+                self.config.motor,
+                self.config.servo_stiffness,
+                self.config.servo_damping,
+            )?),
+        };
         self.last_com = Some(self.centre_of_mass());
         Ok(())
     }
 
-    fn step(&mut self, t: f64, dt: f64, stats: &mut ContactStats) -> Result<(), SimError> {
-        self.drive(t, t + dt);
+    fn step(
+        &mut self,
+        schedule: &dyn GaitSchedule,
+        t: f64,
+        dt: f64,
+        stats: &mut ContactStats,
+    ) -> Result<(), SimError> {
+        if self.firmware.is_some() && schedule.changes() {
+            return Err(SimError::Config {
+                field: "schedule".into(),
+                value: "a gait change".into(),
+                allowed: "one gait with the firmware drive (gait changes over the simulated CAN bus are not modelled yet)".into(),
+            });
+        }
+        let active = schedule.segment(t).direction();
+        if active != self.mesh.active {
+            self.mesh
+                .set_active(&mut self.world, self.formation, active, &self.config);
+        }
+        self.drive(schedule, t, t + dt);
         self.world.step();
         let com = self.centre_of_mass();
         let runaway = self.mesh.cms.iter().any(|&b| {
@@ -359,12 +399,12 @@ impl Engine for Rapier<'_> {
             !body.translation().is_finite() || body.linvel().length() > 10.0
         });
         if runaway || !com.is_finite() {
-            return Err(SimError::Unstable {
-                t: t + dt,
-                reason: "a module's position is not finite or it moves faster than 10 m/s".into(),
-            });
+            return Err(SimError::unstable(
+                t + dt,
+                "a module's position is not finite or it moves faster than 10 m/s",
+            ));
         }
-        self.measure(t + dt);
+        self.measure(schedule, t + dt);
         let (mut normals, mut slips) = (Vec::new(), Vec::new());
         let depth = self.contacts(dt, &mut normals, &mut slips);
         let last = self.last_com.replace(com).unwrap_or(com);
@@ -373,7 +413,7 @@ impl Engine for Rapier<'_> {
         Ok(())
     }
 
-    fn sample(&mut self, _t: f64, points: &mut Vec<[f64; 2]>) -> f64 {
+    fn sample(&mut self, _: &dyn GaitSchedule, _t: f64, points: &mut Vec<[f64; 2]>) -> f64 {
         let com = self.centre_of_mass();
         points.clear();
         points.push([com.x, com.y]);
@@ -402,13 +442,16 @@ impl Engine for Rapier<'_> {
         cross.atan2(dot)
     }
 
-    fn joints(&self) -> Option<JointStats> {
-        Some(JointStats {
-            tracking_rms: self.tracking.rms(),
-            tracking_max: self.tracking.max,
-            loop_gap_rms: self.gap.rms(),
-            loop_gap_max: self.gap.max,
-        })
+    fn diagnostics(&self) -> Diagnostics {
+        Diagnostics {
+            closure_residual: Some(self.gap.max),
+            joints: Some(JointStats {
+                tracking_rms: self.tracking.rms(),
+                tracking_max: self.tracking.max,
+                loop_gap_rms: self.gap.rms(),
+                loop_gap_max: self.gap.max,
+            }),
+        }
     }
 }
 
@@ -417,6 +460,7 @@ mod tests {
     use super::*;
     use crate::TerrainSpec;
     use wormesh_core::formation::HingeKind;
+    use wormesh_core::Gait;
 
     /// The largest roll angle over `steps` steps of table4 (the most loaded gait), rad.
     fn largest_roll(formation: &Formation, steps: usize) -> f64 {
@@ -424,12 +468,12 @@ mod tests {
         let ground = TerrainSpec::default().build().unwrap();
         let config = RapierConfig::default();
         let dt = config.default_dt(gait.period());
-        let mut engine = Rapier::new(formation, &gait, ground.as_ref(), &config, dt).unwrap();
-        engine.start().unwrap();
+        let mut engine = Rapier::new(formation, &ground, &config).unwrap();
+        engine.start(&gait, dt).unwrap();
         let mut stats = ContactStats::default();
         let mut largest: f64 = 0.0;
         for i in 0..steps {
-            engine.step(i as f64 * dt, dt, &mut stats).unwrap();
+            engine.step(&gait, i as f64 * dt, dt, &mut stats).unwrap();
             for h in engine
                 .mesh
                 .hinges

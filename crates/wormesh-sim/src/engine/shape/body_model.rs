@@ -1,15 +1,20 @@
-//! The mesh as the engines see it: contact points, CM centres, inertia and internal
-//! angular momentum in the body frame as smooth periodic functions of time.
+//! The mesh as the shape engine sees it: contact points, CM centres, inertia and internal
+//! angular momentum in the body frame, as smooth functions of time.
 //!
-//! The mesh shape does not depend on the body pose and repeats every cycle, so it is
-//! solved once per gait (at `samples` instants of one cycle, loops closed, least energy)
-//! and represented by a truncated Fourier series, whose derivative gives exact shape
-//! velocities. The body frame has its origin at the centre of mass at every instant.
+//! The mesh shape does not depend on the body pose. For a steady gait it repeats every
+//! cycle, so it is solved once per gait (at `samples` instants of one cycle, loops
+//! closed, least energy) and represented by a truncated Fourier series in the gait's
+//! phase, whose derivative gives exact shape velocities ([`BodyModel`]). A gait change
+//! is not periodic: its window is sampled the same way and interpolated by cubic
+//! Hermite splines ([`WindowModel`]). The body frame has its origin at the centre of
+//! mass at every instant.
 
-use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
+use crate::contact::Element;
+use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Point3, Vector3};
 use std::f64::consts::TAU;
 use wormesh_core::formation::Direction;
-use wormesh_core::shape::ShapeSolver;
+use wormesh_core::schedule::{Change, GaitSchedule, Segment};
+use wormesh_core::shape::{MeshShape, ShapeSolver};
 use wormesh_core::{Formation, Gait};
 
 /// What a contact point belongs to.
@@ -21,9 +26,19 @@ pub enum Owner {
     Jm(usize),
 }
 
+impl Owner {
+    /// The kind of surface element the point stands for.
+    pub fn element(self) -> Element {
+        match self {
+            Self::Cm(_) => Element::CmBottom,
+            Self::Jm(_) => Element::JmBox,
+        }
+    }
+}
+
 /// The body at one instant (body frame, SI).
 #[derive(Debug, Clone, Default)]
-pub struct Frame {
+pub struct BodySample {
     /// Contact point positions, m.
     pub points: Vec<Vector3<f64>>,
     /// Contact point velocities relative to the body frame, m/s.
@@ -40,15 +55,228 @@ pub struct Frame {
     pub internal_momentum_rate: Vector3<f64>,
 }
 
-/// The body model of a gait on a formation.
+/// The contact points of a formation and their owners (CM bottom corners, JM box ends).
+#[derive(Debug, Clone)]
+pub struct Layout {
+    /// Owners of the contact points.
+    pub owners: Vec<Owner>,
+    /// The element of each point.
+    pub elements: Vec<Element>,
+    /// Number of CMs.
+    pub n_cms: usize,
+}
+
+impl Layout {
+    /// The layout of `formation`: four bottom corners per CM, two box ends per JM.
+    pub fn of(formation: &Formation) -> Self {
+        let mut owners = Vec::new();
+        for c in 0..formation.cells().len() {
+            owners.extend([Owner::Cm(c); 4]);
+        }
+        for k in 0..formation.jms().len() {
+            owners.extend([Owner::Jm(k); 2]);
+        }
+        Self {
+            elements: owners.iter().map(|o| o.element()).collect(),
+            owners,
+            n_cms: formation.cells().len(),
+        }
+    }
+
+    /// Number of contact points.
+    pub fn points(&self) -> usize {
+        self.owners.len()
+    }
+
+    /// Scalar rows of a sample: points (3 each), CMs (3 each), inertia (6), momentum (3).
+    fn rows(&self) -> usize {
+        3 * self.points() + 3 * self.n_cms + 9
+    }
+
+    /// Reads the contact points and their rates out of sampled rows (from row 0).
+    fn unpack_points(&self, value: &DVector<f64>, rate: &DVector<f64>, out: &mut BodySample) {
+        out.points.clear();
+        out.point_rates.clear();
+        for i in 0..self.points() {
+            out.points.push(Vector3::new(
+                value[3 * i],
+                value[3 * i + 1],
+                value[3 * i + 2],
+            ));
+            out.point_rates
+                .push(Vector3::new(rate[3 * i], rate[3 * i + 1], rate[3 * i + 2]));
+        }
+    }
+
+    /// Reads the CM centres out of rows starting at row `o`.
+    fn unpack_cms(&self, value: &DVector<f64>, o: usize, out: &mut BodySample) {
+        out.cms.clear();
+        for c in 0..self.n_cms {
+            out.cms.push(Vector3::new(
+                value[o + 3 * c],
+                value[o + 3 * c + 1],
+                value[o + 3 * c + 2],
+            ));
+        }
+    }
+
+    /// Reads inertia and internal momentum (and rates) out of rows starting at row `o`.
+    fn unpack_inertia(
+        &self,
+        value: &DVector<f64>,
+        rate: &DVector<f64>,
+        o: usize,
+        out: &mut BodySample,
+    ) {
+        let sym = |v: &DVector<f64>| {
+            Matrix3::new(
+                v[o],
+                v[o + 3],
+                v[o + 4],
+                v[o + 3],
+                v[o + 1],
+                v[o + 5],
+                v[o + 4],
+                v[o + 5],
+                v[o + 2],
+            )
+        };
+        out.inertia = sym(value);
+        out.inertia_rate = sym(rate);
+        out.internal_momentum = Vector3::new(value[o + 6], value[o + 7], value[o + 8]);
+        out.internal_momentum_rate = Vector3::new(rate[o + 6], rate[o + 7], rate[o + 8]);
+    }
+
+    /// Reads every row of a sample into `out`.
+    fn unpack(&self, value: &DVector<f64>, rate: &DVector<f64>, out: &mut BodySample) {
+        let o = 3 * self.points();
+        self.unpack_points(value, rate, out);
+        self.unpack_cms(value, o, out);
+        self.unpack_inertia(value, rate, o + 3 * self.n_cms, out);
+    }
+}
+
+/// The data columns of sampled shapes: contact points, CM centres, composite inertia and
+/// internal angular momentum. `dt` is the sampling interval, s; `periodic` when the
+/// samples cover one cycle (the momentum's differences then wrap around).
+fn columns(
+    formation: &Formation,
+    layout: &Layout,
+    shapes: &[MeshShape],
+    dt: f64,
+    periodic: bool,
+) -> DMatrix<f64> {
+    let m = &formation.morphology;
+    let samples = shapes.len();
+    let h = 0.5 * m.cm_size;
+    let corners = [(-h, -h), (h, -h), (h, h), (-h, h)].map(|(x, y)| Vector3::new(x, y, -h));
+    let mut data = DMatrix::zeros(layout.rows(), samples);
+    let cm_inertia = Matrix3::identity() * (m.cm_mass * m.cm_size * m.cm_size / 6.0);
+    let (jl, jh) = (m.jm_length, m.jm_height);
+    let jm_box = |l: f64, a: f64, b: f64| {
+        Matrix3::from_diagonal(&Vector3::new(a * a + b * b, l * l + b * b, l * l + a * a))
+            * (m.jm_mass / 12.0)
+    };
+    for (k, s) in shapes.iter().enumerate() {
+        let mut col = Vec::with_capacity(data.nrows());
+        for pose in &s.cms {
+            for p in &corners {
+                col.push(pose * Point3::from(*p));
+            }
+        }
+        for (j, pose) in s.jms.iter().enumerate() {
+            let along = match formation.jms()[j].direction {
+                Direction::X => Vector3::x(),
+                Direction::Y => Vector3::y(),
+            };
+            for sign in [-1.0, 1.0] {
+                let p = along * (0.5 * jl * sign) - Vector3::z() * (0.5 * jh);
+                col.push(pose * Point3::from(p));
+            }
+        }
+        let mut column: Vec<f64> = col.iter().flat_map(|p| [p.x, p.y, p.z]).collect();
+        for pose in &s.cms {
+            let v = pose.translation.vector;
+            column.extend([v.x, v.y, v.z]);
+        }
+        // Composite inertia about the centre of mass (the origin).
+        let mut inertia = Matrix3::zeros();
+        for pose in &s.cms {
+            let r = pose.translation.vector;
+            let rot = pose.rotation.to_rotation_matrix();
+            inertia += rot * cm_inertia * rot.transpose()
+                + (Matrix3::identity() * r.norm_squared() - r * r.transpose()) * m.cm_mass;
+        }
+        for (j, pose) in s.jms.iter().enumerate() {
+            let r = pose.translation.vector;
+            let local = match formation.jms()[j].direction {
+                Direction::X => jm_box(jl, jh, jh),
+                Direction::Y => {
+                    let b = jm_box(jl, jh, jh);
+                    Matrix3::from_diagonal(&Vector3::new(b[(1, 1)], b[(0, 0)], b[(2, 2)]))
+                }
+            };
+            let rot = pose.rotation.to_rotation_matrix();
+            inertia += rot * local * rot.transpose()
+                + (Matrix3::identity() * r.norm_squared() - r * r.transpose()) * m.jm_mass;
+        }
+        column.extend([
+            inertia[(0, 0)],
+            inertia[(1, 1)],
+            inertia[(2, 2)],
+            inertia[(0, 1)],
+            inertia[(0, 2)],
+            inertia[(1, 2)],
+        ]);
+        // Internal angular momentum: point masses by central differences over the
+        // samples (one-sided at the ends of a window), rotation of each module by the
+        // relative rotation rate.
+        let (a, c, span) = if periodic {
+            ((k + samples - 1) % samples, (k + 1) % samples, 2.0 * dt)
+        } else {
+            let (a, c) = (k.saturating_sub(1), (k + 1).min(samples - 1));
+            (a, c, (c - a) as f64 * dt)
+        };
+        let (prev, next) = (&shapes[a], &shapes[c]);
+        let mut hint = Vector3::zeros();
+        let mut add = |mass: f64,
+                       local: Matrix3<f64>,
+                       a: &Isometry3<f64>,
+                       b: &Isometry3<f64>,
+                       c: &Isometry3<f64>| {
+            let r = b.translation.vector;
+            let v = (c.translation.vector - a.translation.vector) / span;
+            let omega = (c.rotation * a.rotation.inverse()).scaled_axis() / span;
+            let rot = b.rotation.to_rotation_matrix();
+            hint += r.cross(&v) * mass + rot * local * rot.transpose() * omega;
+        };
+        for c in 0..layout.n_cms {
+            add(m.cm_mass, cm_inertia, &prev.cms[c], &s.cms[c], &next.cms[c]);
+        }
+        for j in 0..formation.jms().len() {
+            add(
+                m.jm_mass,
+                jm_box(jl, jh, jh),
+                &prev.jms[j],
+                &s.jms[j],
+                &next.jms[j],
+            );
+        }
+        column.extend([hint.x, hint.y, hint.z]);
+        data.set_column(k, &DVector::from_vec(column));
+    }
+    data
+}
+
+/// The body model of a steady gait on a formation: a Fourier series in the gait's phase.
 #[derive(Debug, Clone)]
 pub struct BodyModel {
     /// Total mass, kg.
     pub mass: f64,
     /// Wave period, s.
     pub period: f64,
-    /// Owners of the contact points.
-    pub owners: Vec<Owner>,
+    /// The contact points.
+    pub layout: Layout,
     /// CM edge length, m.
     pub cm_size: f64,
     /// Largest closure residual of the sampled shapes, m.
@@ -57,16 +285,10 @@ pub struct BodyModel {
     pub max_passive_angle: f64,
     /// Largest deviation of the Fourier series from the samples, m.
     pub fit_error: f64,
-    n_cms: usize,
     w: f64,
     harmonics: usize,
     /// Coefficients: one row per scalar, columns [a0, a1, b1, a2, b2, ...].
     coefficients: DMatrix<f64>,
-}
-
-/// Layout of the scalar rows: points (3 each), CMs (3 each), inertia (6), momentum (3).
-fn rows(n_points: usize, n_cms: usize) -> usize {
-    3 * n_points + 3 * n_cms + 9
 }
 
 impl BodyModel {
@@ -77,20 +299,8 @@ impl BodyModel {
         let harmonics = harmonics.clamp(1, samples / 2 - 1);
         let m = &formation.morphology;
         let period = gait.period();
+        let layout = Layout::of(formation);
         let mut solver = ShapeSolver::new(formation, gait);
-        // CM bottom corners, and JM box bottom ends, in their own frames.
-        let h = 0.5 * m.cm_size;
-        let corners = [(-h, -h), (h, -h), (h, h), (-h, h)].map(|(x, y)| Vector3::new(x, y, -h));
-        let mut owners = Vec::new();
-        for c in 0..formation.cells().len() {
-            owners.extend([Owner::Cm(c); 4]);
-        }
-        for k in 0..formation.jms().len() {
-            owners.extend([Owner::Jm(k); 2]);
-        }
-        let n_points = owners.len();
-        let n_cms = formation.cells().len();
-        let mut data = DMatrix::zeros(rows(n_points, n_cms), samples);
         let mut shapes = Vec::with_capacity(samples);
         // Warm up on the last instants so the first sample starts from a converged shape.
         for k in (samples - 4)..samples {
@@ -100,101 +310,10 @@ impl BodyModel {
         for k in 0..samples {
             let s = solver.solve(period * k as f64 / samples as f64);
             residual = residual.max(s.residual_m);
-            passive = passive.max(s.max_passive_angle(formation, gait));
+            passive = passive.max(s.max_passive_angle(formation));
             shapes.push(s);
         }
-        let cm_inertia = Matrix3::identity() * (m.cm_mass * m.cm_size * m.cm_size / 6.0);
-        let (jl, jh) = (m.jm_length, m.jm_height);
-        for (k, s) in shapes.iter().enumerate() {
-            let mut col = Vec::with_capacity(data.nrows());
-            for (c, pose) in s.cms.iter().enumerate() {
-                let _ = c;
-                for p in &corners {
-                    col.push(pose * nalgebra::Point3::from(*p));
-                }
-            }
-            for (j, pose) in s.jms.iter().enumerate() {
-                let along = match formation.jms()[j].direction {
-                    Direction::X => Vector3::x(),
-                    Direction::Y => Vector3::y(),
-                };
-                for sign in [-1.0, 1.0] {
-                    let p = along * (0.5 * jl * sign) - Vector3::z() * (0.5 * jh);
-                    col.push(pose * nalgebra::Point3::from(p));
-                }
-            }
-            let mut column: Vec<f64> = col.iter().flat_map(|p| [p.x, p.y, p.z]).collect();
-            for pose in &s.cms {
-                let v = pose.translation.vector;
-                column.extend([v.x, v.y, v.z]);
-            }
-            // Composite inertia about the centre of mass (the origin).
-            let mut inertia = Matrix3::zeros();
-            let jm_box = |l: f64, a: f64, b: f64| {
-                Matrix3::from_diagonal(&Vector3::new(a * a + b * b, l * l + b * b, l * l + a * a))
-                    * (m.jm_mass / 12.0)
-            };
-            for pose in &s.cms {
-                let r = pose.translation.vector;
-                let rot = pose.rotation.to_rotation_matrix();
-                inertia += rot * cm_inertia * rot.transpose()
-                    + (Matrix3::identity() * r.norm_squared() - r * r.transpose()) * m.cm_mass;
-            }
-            for (j, pose) in s.jms.iter().enumerate() {
-                let r = pose.translation.vector;
-                let local = match formation.jms()[j].direction {
-                    Direction::X => jm_box(jl, jh, jh),
-                    Direction::Y => {
-                        let b = jm_box(jl, jh, jh);
-                        Matrix3::from_diagonal(&Vector3::new(b[(1, 1)], b[(0, 0)], b[(2, 2)]))
-                    }
-                };
-                let rot = pose.rotation.to_rotation_matrix();
-                inertia += rot * local * rot.transpose()
-                    + (Matrix3::identity() * r.norm_squared() - r * r.transpose()) * m.jm_mass;
-            }
-            column.extend([
-                inertia[(0, 0)],
-                inertia[(1, 1)],
-                inertia[(2, 2)],
-                inertia[(0, 1)],
-                inertia[(0, 2)],
-                inertia[(1, 2)],
-            ]);
-            // Internal angular momentum: point masses by central differences over the
-            // periodic samples, rotation of each module by the relative rotation rate.
-            let (prev, next) = (
-                &shapes[(k + samples - 1) % samples],
-                &shapes[(k + 1) % samples],
-            );
-            let dt2 = 2.0 * period / samples as f64;
-            let mut hint = Vector3::zeros();
-            let mut add = |mass: f64,
-                           local: Matrix3<f64>,
-                           a: &nalgebra::Isometry3<f64>,
-                           b: &nalgebra::Isometry3<f64>,
-                           c: &nalgebra::Isometry3<f64>| {
-                let r = b.translation.vector;
-                let v = (c.translation.vector - a.translation.vector) / dt2;
-                let omega = (c.rotation * a.rotation.inverse()).scaled_axis() / dt2;
-                let rot = b.rotation.to_rotation_matrix();
-                hint += r.cross(&v) * mass + rot * local * rot.transpose() * omega;
-            };
-            for c in 0..n_cms {
-                add(m.cm_mass, cm_inertia, &prev.cms[c], &s.cms[c], &next.cms[c]);
-            }
-            for j in 0..formation.jms().len() {
-                add(
-                    m.jm_mass,
-                    jm_box(jl, jh, jh),
-                    &prev.jms[j],
-                    &s.jms[j],
-                    &next.jms[j],
-                );
-            }
-            column.extend([hint.x, hint.y, hint.z]);
-            data.set_column(k, &DVector::from_vec(column));
-        }
+        let data = columns(formation, &layout, &shapes, period / samples as f64, true);
         // Discrete Fourier transform of each row.
         let cols = 2 * harmonics + 1;
         let mut coefficients = DMatrix::zeros(data.nrows(), cols);
@@ -217,22 +336,21 @@ impl BodyModel {
         let mut model = Self {
             mass: formation.mass(),
             period,
-            owners,
+            layout,
             cm_size: m.cm_size,
             closure_residual: residual,
             max_passive_angle: passive,
             fit_error: 0.0,
-            n_cms,
             w: gait.w,
             harmonics,
             coefficients,
         };
         // Fit error on the contact points at the samples.
-        let mut frame = Frame::default();
+        let mut sample = BodySample::default();
         let mut err: f64 = 0.0;
         for k in 0..samples {
-            model.eval(period * k as f64 / n, &mut frame);
-            for (i, p) in frame.points.iter().enumerate() {
+            model.eval_points(period * k as f64 / n, &mut sample);
+            for (i, p) in sample.points.iter().enumerate() {
                 let d = data.column(k);
                 err = err.max((p - Vector3::new(d[3 * i], d[3 * i + 1], d[3 * i + 2])).norm());
             }
@@ -243,16 +361,16 @@ impl BodyModel {
 
     /// Number of contact points.
     pub fn points(&self) -> usize {
-        self.owners.len()
+        self.layout.points()
     }
 
-    /// The Fourier basis and its time derivative at `t`.
-    fn basis(&self, t: f64) -> (DVector<f64>, DVector<f64>) {
+    /// The Fourier basis and its time derivative at phase `theta` rad.
+    fn basis(&self, theta: f64) -> (DVector<f64>, DVector<f64>) {
         let cols = 2 * self.harmonics + 1;
         let mut basis = DVector::zeros(cols);
         let mut dbasis = DVector::zeros(cols);
         basis[0] = 1.0;
-        let (s1, c1) = (self.w * t).sin_cos();
+        let (s1, c1) = theta.sin_cos();
         let (mut s, mut c) = (s1, c1);
         for h in 1..=self.harmonics {
             let hw = h as f64 * self.w;
@@ -269,65 +387,260 @@ impl BodyModel {
     }
 
     /// Evaluates the contact points and their rates at time `t` s into `out`.
-    pub fn eval_points(&self, t: f64, out: &mut Frame) {
-        let (basis, dbasis) = self.basis(t);
-        let n = self.points();
-        let block = self.coefficients.rows(0, 3 * n);
-        let value = block * &basis;
-        let rate = block * &dbasis;
-        out.points.clear();
-        out.point_rates.clear();
-        for i in 0..n {
-            out.points.push(Vector3::new(
-                value[3 * i],
-                value[3 * i + 1],
-                value[3 * i + 2],
-            ));
-            out.point_rates
-                .push(Vector3::new(rate[3 * i], rate[3 * i + 1], rate[3 * i + 2]));
-        }
+    pub fn eval_points(&self, t: f64, out: &mut BodySample) {
+        self.eval_points_at_phase(self.w * t, out)
     }
 
-    /// Evaluates the CM centres at time `t` s into `out.cms`.
-    pub fn eval_cms(&self, t: f64, out: &mut Frame) {
-        let (basis, _) = self.basis(t);
-        let value = self.coefficients.rows(3 * self.points(), 3 * self.n_cms) * &basis;
-        out.cms.clear();
-        for c in 0..self.n_cms {
-            out.cms.push(Vector3::new(
-                value[3 * c],
-                value[3 * c + 1],
-                value[3 * c + 2],
-            ));
-        }
+    /// Evaluates the contact points and their rates at phase `theta` rad (Eq. 1's w t).
+    pub fn eval_points_at_phase(&self, theta: f64, out: &mut BodySample) {
+        let (basis, dbasis) = self.basis(theta);
+        let block = self.coefficients.rows(0, 3 * self.points());
+        self.layout
+            .unpack_points(&(block * &basis), &(block * &dbasis), out);
     }
 
-    /// Evaluates the composite inertia and internal momentum (and their rates) at `t`.
-    pub fn eval_inertia(&self, t: f64, out: &mut Frame) {
-        let (basis, dbasis) = self.basis(t);
-        let o = 3 * self.points() + 3 * self.n_cms;
+    /// Evaluates the CM centres at phase `theta` rad into `out.cms`.
+    pub fn eval_cms_at_phase(&self, theta: f64, out: &mut BodySample) {
+        let (basis, _) = self.basis(theta);
+        let o = 3 * self.points();
+        let value = self.coefficients.rows(o, 3 * self.layout.n_cms) * &basis;
+        self.layout.unpack_cms(&value, 0, out);
+    }
+
+    /// Evaluates the composite inertia and internal momentum (and their rates) at phase
+    /// `theta` rad.
+    pub fn eval_inertia_at_phase(&self, theta: f64, out: &mut BodySample) {
+        let (basis, dbasis) = self.basis(theta);
+        let o = 3 * self.points() + 3 * self.layout.n_cms;
         let block = self.coefficients.rows(o, 9);
-        let value = block * &basis;
-        let rate = block * &dbasis;
-        let sym =
-            |v: &DVector<f64>| Matrix3::new(v[0], v[3], v[4], v[3], v[1], v[5], v[4], v[5], v[2]);
-        out.inertia = sym(&value);
-        out.inertia_rate = sym(&rate);
-        out.internal_momentum = Vector3::new(value[6], value[7], value[8]);
-        out.internal_momentum_rate = Vector3::new(rate[6], rate[7], rate[8]);
+        self.layout
+            .unpack_inertia(&(block * &basis), &(block * &dbasis), 0, out);
+    }
+
+    /// Evaluates everything (points, CMs, inertia, momentum, rates) at phase `theta`.
+    pub fn eval_at_phase(&self, theta: f64, out: &mut BodySample) {
+        let (basis, dbasis) = self.basis(theta);
+        self.layout.unpack(
+            &(&self.coefficients * &basis),
+            &(&self.coefficients * &dbasis),
+            out,
+        );
     }
 
     /// Evaluates everything at time `t` s into `out`.
-    pub fn eval(&self, t: f64, out: &mut Frame) {
-        self.eval_points(t, out);
-        self.eval_cms(t, out);
-        self.eval_inertia(t, out);
+    pub fn eval(&self, t: f64, out: &mut BodySample) {
+        self.eval_at_phase(self.w * t, out)
+    }
+}
+
+/// The body over the blend window of a gait change: sampled shapes joined by cubic
+/// Hermite splines (rates from central differences of the samples).
+#[derive(Debug, Clone)]
+pub struct WindowModel {
+    /// The change it covers.
+    pub change: Change,
+    /// Largest closure residual of the sampled shapes, m.
+    pub closure_residual: f64,
+    layout: Layout,
+    step: f64,
+    values: DMatrix<f64>,
+    rates: DMatrix<f64>,
+}
+
+impl WindowModel {
+    /// Samples the window of `change` in `schedule` at least `per_second` times a second
+    /// (and at least 8 times).
+    pub fn build(
+        formation: &Formation,
+        schedule: &dyn GaitSchedule,
+        change: &Change,
+        per_second: f64,
+    ) -> Self {
+        let layout = Layout::of(formation);
+        let n = ((change.duration * per_second).ceil() as usize).max(8);
+        let step = change.duration / n as f64;
+        let instants: Vec<f64> = (0..=n).map(|k| change.start + step * k as f64).collect();
+        // One solver per active direction: a change of the active chains passes through
+        // the flat pose, where the two meet.
+        let mut solvers: Vec<(Direction, ShapeSolver)> = Vec::new();
+        let mut shapes = Vec::with_capacity(n + 1);
+        let mut residual: f64 = 0.0;
+        for &t in &instants {
+            let d = schedule.segment(t).direction();
+            let at = match solvers.iter().position(|s| s.0 == d) {
+                Some(i) => i,
+                None => {
+                    solvers.push((d, ShapeSolver::for_schedule(formation, schedule, d)));
+                    solvers.len() - 1
+                }
+            };
+            let s = solvers[at].1.solve(t);
+            residual = residual.max(s.residual_m);
+            shapes.push(s);
+        }
+        let values = columns(formation, &layout, &shapes, step, false);
+        let mut rates = DMatrix::zeros(values.nrows(), values.ncols());
+        for k in 0..=n {
+            let (a, c) = (k.saturating_sub(1), (k + 1).min(n));
+            let d = (values.column(c) - values.column(a)) / ((c - a) as f64 * step);
+            rates.set_column(k, &d);
+        }
+        Self {
+            change: change.clone(),
+            closure_residual: residual,
+            layout,
+            step,
+            values,
+            rates,
+        }
+    }
+
+    fn eval_rows(&self, t: f64) -> (DVector<f64>, DVector<f64>) {
+        let n = self.values.ncols() - 1;
+        let x = ((t - self.change.start) / self.step).clamp(0.0, n as f64);
+        let k = (x.floor() as usize).min(n - 1);
+        let s = x - k as f64;
+        let (h00, h10, h01, h11) = (
+            2.0 * s * s * s - 3.0 * s * s + 1.0,
+            s * s * s - 2.0 * s * s + s,
+            -2.0 * s * s * s + 3.0 * s * s,
+            s * s * s - s * s,
+        );
+        let (d00, d10, d01, d11) = (
+            (6.0 * s * s - 6.0 * s) / self.step,
+            3.0 * s * s - 4.0 * s + 1.0,
+            (-6.0 * s * s + 6.0 * s) / self.step,
+            3.0 * s * s - 2.0 * s,
+        );
+        let (p0, p1) = (self.values.column(k), self.values.column(k + 1));
+        let (m0, m1) = (self.rates.column(k), self.rates.column(k + 1));
+        let h = self.step;
+        let value = p0 * h00 + m0 * (h10 * h) + p1 * h01 + m1 * (h11 * h);
+        let rate = p0 * d00 + m0 * d10 + p1 * d01 + m1 * d11;
+        (value, rate)
+    }
+
+    /// Evaluates everything at time `t` s.
+    pub fn eval(&self, t: f64, out: &mut BodySample) {
+        let (v, r) = self.eval_rows(t);
+        self.layout.unpack(&v, &r, out);
+    }
+}
+
+/// Which parts of the body an evaluation fills (a window model always fills all).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Part {
+    /// Contact points and their rates.
+    Points,
+    /// CM centres.
+    Cms,
+    /// Contact points, inertia and internal momentum, with rates.
+    Dynamics,
+    /// Everything.
+    All,
+}
+
+/// The body models of a run, built as the schedule needs them: one per gait (keyed by
+/// the gait's motion, [`Gait::same_motion`]) and one per gait change's window.
+#[derive(Debug)]
+pub struct BodyModels<'a> {
+    formation: &'a Formation,
+    samples: usize,
+    harmonics: usize,
+    gaits: Vec<(Gait, BodyModel)>,
+    windows: Vec<WindowModel>,
+    /// The contact points (the same for every gait).
+    pub layout: Layout,
+}
+
+impl<'a> BodyModels<'a> {
+    /// An empty cache for `formation`: `samples` shape instants per cycle and `harmonics`
+    /// Fourier harmonics per gait.
+    pub fn new(formation: &'a Formation, samples: usize, harmonics: usize) -> Self {
+        Self {
+            formation,
+            samples,
+            harmonics,
+            gaits: Vec::new(),
+            windows: Vec::new(),
+            layout: Layout::of(formation),
+        }
+    }
+
+    /// Total mass, kg.
+    pub fn mass(&self) -> f64 {
+        self.formation.mass()
+    }
+
+    /// CM edge length, m.
+    pub fn cm_size(&self) -> f64 {
+        self.formation.morphology.cm_size
+    }
+
+    /// The model of a steady `gait`, built on first use.
+    pub fn gait(&mut self, gait: &Gait) -> &BodyModel {
+        let at = match self.gaits.iter().position(|(g, _)| g.same_motion(gait)) {
+            Some(i) => i,
+            None => {
+                let model = BodyModel::build(self.formation, gait, self.samples, self.harmonics);
+                self.gaits.push((gait.clone(), model));
+                self.gaits.len() - 1
+            }
+        };
+        &self.gaits[at].1
+    }
+
+    fn window(&mut self, schedule: &dyn GaitSchedule, change: &Change) -> &WindowModel {
+        let at = match self.windows.iter().position(|w| w.change == *change) {
+            Some(i) => i,
+            None => {
+                // As densely as the faster of the two gaits' cycles is sampled.
+                let w = [change.start, change.end()]
+                    .iter()
+                    .map(|&t| schedule.segment(t).gait().w)
+                    .fold(0.0, f64::max);
+                let per_second = self.samples as f64 * w / TAU;
+                let model = WindowModel::build(self.formation, schedule, change, per_second);
+                self.windows.push(model);
+                self.windows.len() - 1
+            }
+        };
+        &self.windows[at]
+    }
+
+    /// Evaluates `what` of the body at time `t` s of `schedule` into `out`.
+    pub fn eval(&mut self, schedule: &dyn GaitSchedule, t: f64, what: Part, out: &mut BodySample) {
+        match schedule.segment(t) {
+            Segment::Steady { gait, phase } => {
+                let model = self.gait(gait);
+                match what {
+                    Part::Points => model.eval_points_at_phase(phase, out),
+                    Part::Cms => model.eval_cms_at_phase(phase, out),
+                    Part::Dynamics => {
+                        model.eval_points_at_phase(phase, out);
+                        model.eval_inertia_at_phase(phase, out);
+                    }
+                    Part::All => model.eval_at_phase(phase, out),
+                }
+            }
+            Segment::Blend { change, .. } => self.window(schedule, change).eval(t, out),
+        }
+    }
+
+    /// Largest closure residual of every shape solved so far, m.
+    pub fn closure_residual(&self) -> f64 {
+        self.gaits
+            .iter()
+            .map(|g| g.1.closure_residual)
+            .chain(self.windows.iter().map(|w| w.closure_residual))
+            .fold(0.0, f64::max)
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use wormesh_core::GaitSequence;
 
     #[test]
     fn fourier_model_reproduces_the_sampled_shape() {
@@ -338,7 +651,11 @@ mod tests {
         assert!(model.closure_residual < 1e-9);
         assert!(model.fit_error < 1e-6, "{}", model.fit_error);
         // The velocity is the derivative of the position.
-        let (mut a, mut b, mut c) = (Frame::default(), Frame::default(), Frame::default());
+        let (mut a, mut b, mut c) = (
+            BodySample::default(),
+            BodySample::default(),
+            BodySample::default(),
+        );
         let (t, h) = (1.234, 1e-5);
         model.eval(t - h, &mut a);
         model.eval(t, &mut b);
@@ -349,5 +666,46 @@ mod tests {
         }
         // Mass distribution: the composite inertia is positive definite.
         assert!(b.inertia.symmetric_eigenvalues().min() > 0.0);
+    }
+
+    #[test]
+    fn a_gait_change_is_continuous_with_the_gaits_on_either_side() {
+        // fig9a to its X-chain twin through the flat pose: the window's model meets the
+        // periodic models at both ends, and its rates are its derivative.
+        let f = Formation::imc();
+        let a = Gait::preset("fig9a", &f).unwrap();
+        let mut spec = wormesh_core::gait::presets::spec("gait", "fig9a").unwrap();
+        spec.set("active=x").unwrap();
+        let b = Gait::resolve(&spec, &f).unwrap();
+        let mut s = GaitSequence::new(a);
+        s.change_to(b, 2.5, 4.0).unwrap();
+        let mut models = BodyModels::new(&f, 64, 20);
+        let (mut x, mut y) = (BodySample::default(), BodySample::default());
+        for t in [2.5, 6.5] {
+            models.eval(&s, t - 1e-9, Part::All, &mut x);
+            models.eval(&s, t + 1e-9, Part::All, &mut y);
+            for (p, q) in x.points.iter().zip(&y.points) {
+                assert!((p - q).norm() < 1e-6, "t = {t}: {p} vs {q}");
+            }
+        }
+        let h = 1e-5;
+        models.eval(&s, 4.5 - h, Part::All, &mut x);
+        models.eval(&s, 4.5 + h, Part::All, &mut y);
+        let mut mid = BodySample::default();
+        models.eval(&s, 4.5, Part::All, &mut mid);
+        for i in 0..mid.points.len() {
+            let fd = (y.points[i] - x.points[i]) / (2.0 * h);
+            assert!((fd - mid.point_rates[i]).norm() < 1e-6);
+        }
+        // Half way the mesh is flat: the CMs' bottom corners in one plane, the JMs' box
+        // ends in another.
+        for owner in [Owner::Cm(0), Owner::Jm(0)] {
+            let z: Vec<f64> = (0..mid.points.len())
+                .filter(|&i| models.layout.owners[i].element() == owner.element())
+                .map(|i| mid.points[i].z)
+                .collect();
+            assert!(z.iter().all(|v| (v - z[0]).abs() < 1e-9), "{z:?}");
+        }
+        assert!(models.closure_residual() < 1e-9);
     }
 }

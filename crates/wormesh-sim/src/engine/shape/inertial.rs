@@ -5,22 +5,24 @@
 //! internal angular momentum h(t) in the body frame (origin at the centre of mass):
 //!   m v' = sum F_i + m g,
 //!   I_w omega' = sum (R p_i) x F_i - omega x (I_w omega + R h) - R I' R^T omega - R h',
-//! with I_w = R I R^T. Contacts: spring-damper normal force, regularised Coulomb
-//! friction. Step: linearly implicit Euler in the velocity-dependent forces (friction and
-//! contact damping), explicit in the springs, then positions from the new velocities.
+//! with I_w = R I R^T. Contacts: the terrain's contact model (normal force from depth and
+//! its rate, regularised friction). Step: linearly implicit Euler in the
+//! velocity-dependent forces (friction and contact damping), explicit in the springs,
+//! then positions from the new velocities.
 
-use super::{ContactStats, Engine, SimError};
-use crate::body_model::{BodyModel, Frame};
-use crate::support::orientation;
+use super::{BodySample, Part, ShapeBody, ShapeConfig};
+use crate::contact::stance::orientation;
+use crate::engine::Engine;
+use crate::simulation::{ContactStats, Diagnostics, SimError};
 use crate::terrain::Terrain;
-use nalgebra::{Matrix2, Matrix3, Matrix6, Rotation3, UnitQuaternion, Vector3, Vector6};
+use nalgebra::{Matrix3, Matrix6, Rotation3, UnitQuaternion, Vector3, Vector6};
 use wormesh_core::kinematics::Pose2;
+use wormesh_core::schedule::GaitSchedule;
+use wormesh_core::{Formation, GRAVITY};
 
-pub(super) struct Inertial<'a> {
-    model: &'a BodyModel,
-    terrain: &'a dyn Terrain,
-    frame: Frame,
-    cm_frame: Frame,
+/// The shape engine's inertial mode.
+pub struct Inertial<'a> {
+    body: ShapeBody<'a>,
     c: Vector3<f64>,
     v: Vector3<f64>,
     q: UnitQuaternion<f64>,
@@ -32,12 +34,13 @@ fn skew(a: &Vector3<f64>) -> Matrix3<f64> {
 }
 
 impl<'a> Inertial<'a> {
-    pub(super) fn new(model: &'a BodyModel, terrain: &'a dyn Terrain) -> Self {
+    /// The default time step, s (explicit contact springs: well below their period).
+    pub const DEFAULT_DT: f64 = 5e-4;
+
+    /// The engine for `formation` on `terrain`.
+    pub fn new(formation: &'a Formation, terrain: &'a Terrain, config: &ShapeConfig) -> Self {
         Self {
-            model,
-            terrain,
-            frame: Frame::default(),
-            cm_frame: Frame::default(),
+            body: ShapeBody::new(formation, terrain, config),
             c: Vector3::zeros(),
             v: Vector3::zeros(),
             q: UnitQuaternion::identity(),
@@ -61,63 +64,88 @@ impl<'a> Inertial<'a> {
 }
 
 impl Engine for Inertial<'_> {
-    fn start(&mut self) -> Result<(), SimError> {
-        let s = super::initial_stance(self.model, self.terrain)?;
+    fn name(&self) -> String {
+        "shape engine, inertial".into()
+    }
+
+    fn default_dt(&self, _period: f64) -> f64 {
+        Self::DEFAULT_DT
+    }
+
+    fn start(&mut self, schedule: &dyn GaitSchedule, _dt: f64) -> Result<(), SimError> {
+        let s = self.body.initial_stance(schedule)?;
         self.c = Vector3::new(0.0, 0.0, s.z);
         self.q = UnitQuaternion::from_rotation_matrix(&orientation(0.0, s.roll, s.pitch));
         Ok(())
     }
 
-    fn sample(&mut self, t: f64, points: &mut Vec<[f64; 2]>) -> f64 {
+    fn sample(&mut self, schedule: &dyn GaitSchedule, t: f64, points: &mut Vec<[f64; 2]>) -> f64 {
         let pose = self.pose();
-        super::shape_sample(self.model, &mut self.cm_frame, pose, t, points)
+        self.body.place_cms(schedule, pose, t, points)
     }
 
-    fn step(&mut self, t: f64, dt: f64, stats: &mut ContactStats) -> Result<(), SimError> {
-        self.model.eval_points(t, &mut self.frame);
-        self.model.eval_inertia(t, &mut self.frame);
-        let m = self.model.mass;
-        let law = self.terrain.contact();
-        let eps = self.terrain.slip_scale();
+    fn diagnostics(&self) -> Diagnostics {
+        self.body.diagnostics()
+    }
+
+    fn step(
+        &mut self,
+        schedule: &dyn GaitSchedule,
+        t: f64,
+        dt: f64,
+        stats: &mut ContactStats,
+    ) -> Result<(), SimError> {
+        let ShapeBody {
+            models,
+            terrain,
+            sample,
+            ..
+        } = &mut self.body;
+        let terrain: &Terrain = terrain;
+        models.eval(schedule, t, Part::Dynamics, sample);
+        let sample: &BodySample = sample;
+        let m = models.mass();
+        let law = terrain.contact();
+        let eps = terrain.slip_scale();
         let r = self.q.to_rotation_matrix().into_inner();
-        let inertia = r * self.frame.inertia * r.transpose();
-        let h = r * self.frame.internal_momentum;
+        let inertia = r * sample.inertia * r.transpose();
+        let h = r * sample.internal_momentum;
         // Generalised force Q and its derivative in (v, omega).
-        let mut force = Vector3::new(0.0, 0.0, -9.81 * m);
+        let mut force = Vector3::new(0.0, 0.0, -GRAVITY * m);
         let mut torque = -self.omega.cross(&(inertia * self.omega + h))
-            - r * self.frame.inertia_rate * r.transpose() * self.omega
-            - r * self.frame.internal_momentum_rate;
+            - r * sample.inertia_rate * r.transpose() * self.omega
+            - r * sample.internal_momentum_rate;
         let mut dq = Matrix6::zeros();
-        let mut normals = Vec::with_capacity(self.frame.points.len());
-        let mut slips = Vec::with_capacity(self.frame.points.len());
+        let mut normals = Vec::with_capacity(sample.points.len());
+        let mut slips = Vec::with_capacity(sample.points.len());
         let mut depth_max: f64 = 0.0;
-        for (p, pr) in self.frame.points.iter().zip(&self.frame.point_rates) {
+        let elements = &models.layout.elements;
+        for ((p, pr), &e) in sample.points.iter().zip(&sample.point_rates).zip(elements) {
             let o = r * p;
             let pos = self.c + o;
             let vel = self.v + self.omega.cross(&o) + r * pr;
-            let depth = self.terrain.height(pos.x, pos.y) - pos.z;
+            let depth = terrain.height(pos.x, pos.y) - pos.z;
             if depth <= 0.0 {
                 normals.push(0.0);
                 slips.push(0.0);
                 continue;
             }
             depth_max = depth_max.max(depth);
-            let n = law.normal_force(depth, -vel.z);
-            let mu = self.terrain.friction(pos.x, pos.y);
+            let n = law.normal_force(e, depth, -vel.z);
+            let mu = terrain.friction(pos.x, pos.y);
             let u = nalgebra::Vector2::new(vel.x, vel.y);
-            let rho = (u.norm_squared() + eps * eps).sqrt();
-            let ft = -u * (mu * n / rho);
+            // The friction force and dF/dV at the contact (horizontal).
+            let (ft, dfu) = law.tangential(e, mu * n, u, eps);
             let f = Vector3::new(ft.x, ft.y, n);
             force += f;
             torque += o.cross(&f);
             normals.push(n);
             slips.push(u.norm());
-            // dF/dV at the contact: friction (horizontal) and damping (vertical).
-            let dfu = -(Matrix2::identity() - u * u.transpose() / (rho * rho)) * (mu * n / rho);
+            // With the contact damping (vertical).
             let mut df = Matrix3::zeros();
             df.fixed_view_mut::<2, 2>(0, 0).copy_from(&dfu);
             if n > 0.0 {
-                df[(2, 2)] = -law.damping;
+                df[(2, 2)] = -law.normal_damping(e, depth);
             }
             // dV/d(v, omega) = [I, -[o]x].
             let jv = Matrix3::identity();
@@ -150,9 +178,8 @@ impl Engine for Inertial<'_> {
         self.q = UnitQuaternion::from_scaled_axis(self.omega * dt) * self.q;
         let speed = self.v.xy().norm();
         stats.record(&normals, &slips, speed, depth_max);
-        let runaway = self.v.norm() > 10.0
-            || self.omega.norm() > 100.0
-            || depth_max > 0.5 * self.model.cm_size;
+        let runaway =
+            self.v.norm() > 10.0 || self.omega.norm() > 100.0 || depth_max > 0.5 * models.cm_size();
         if !self
             .c
             .iter()

@@ -1,20 +1,23 @@
 //! Quasi-static mode: at every step the body stands in vertical balance on its compliant
-//! contacts (height, roll, pitch), and its planar twist minimises the Coulomb dissipation
-//! (the horizontal force and moment balance). Midpoint rule in time, exact SE(2) steps.
+//! contacts (height, roll, pitch), and its planar twist minimises the friction's
+//! dissipation (the horizontal force and moment balance). Midpoint rule in time, exact
+//! SE(2) steps.
 
-use super::{ContactStats, Engine, SimError};
-use crate::body_model::{BodyModel, Frame};
-use crate::support::{drift_velocities, min_dissipation, orientation, stand_with_rates};
+use super::{Part, QuasiStaticConfig, ShapeBody};
+use crate::contact::dissipation::{drift_velocities, min_dissipation, FrictionContact};
+use crate::contact::stance::{orientation, stand_with_rates, ContactBody};
+use crate::engine::Engine;
+use crate::simulation::{ContactStats, Diagnostics, SimError};
 use crate::terrain::Terrain;
 use nalgebra::{Rotation3, Vector2, Vector3};
 use wormesh_core::kinematics::{Pose2, Twist};
+use wormesh_core::schedule::GaitSchedule;
+use wormesh_core::Formation;
 
-pub(super) struct QuasiStatic<'a> {
-    model: &'a BodyModel,
-    terrain: &'a dyn Terrain,
+/// The shape engine's quasi-static mode.
+pub struct QuasiStatic<'a> {
+    body: ShapeBody<'a>,
     eps_min: f64,
-    frame: Frame,
-    cm_frame: Frame,
     pose: Pose2,
     stance: (f64, f64, f64),
     mid_stance: Option<(f64, f64, f64)>,
@@ -23,24 +26,18 @@ pub(super) struct QuasiStatic<'a> {
 }
 
 impl<'a> QuasiStatic<'a> {
-    pub(super) fn new(model: &'a BodyModel, terrain: &'a dyn Terrain, eps_min: f64) -> Self {
+    /// Steps per cycle by default (period / 200).
+    pub const DEFAULT_STEPS_PER_CYCLE: f64 = 200.0;
+
+    /// The engine for `formation` on `terrain`.
+    pub fn new(formation: &'a Formation, terrain: &'a Terrain, config: &QuasiStaticConfig) -> Self {
         Self {
-            model,
-            terrain,
-            eps_min,
-            frame: Frame::default(),
-            cm_frame: Frame::default(),
+            body: ShapeBody::new(formation, terrain, &config.shape),
+            eps_min: config.eps_min,
             pose: Pose2::default(),
             stance: (0.0, 0.0, 0.0),
             mid_stance: None,
             twist: Vector3::zeros(),
-        }
-    }
-
-    fn unstable(t: f64, reason: &str) -> SimError {
-        SimError::Unstable {
-            t,
-            reason: reason.into(),
         }
     }
 
@@ -54,65 +51,82 @@ impl<'a> QuasiStatic<'a> {
 }
 
 impl Engine for QuasiStatic<'_> {
-    fn start(&mut self) -> Result<(), SimError> {
-        let s = super::initial_stance(self.model, self.terrain)?;
+    fn name(&self) -> String {
+        "shape engine, quasi-static".into()
+    }
+
+    fn default_dt(&self, period: f64) -> f64 {
+        period / Self::DEFAULT_STEPS_PER_CYCLE
+    }
+
+    fn start(&mut self, schedule: &dyn GaitSchedule, _dt: f64) -> Result<(), SimError> {
+        let s = self.body.initial_stance(schedule)?;
         self.stance = (s.z, s.roll, s.pitch);
         Ok(())
     }
 
-    fn sample(&mut self, t: f64, points: &mut Vec<[f64; 2]>) -> f64 {
+    fn sample(&mut self, schedule: &dyn GaitSchedule, t: f64, points: &mut Vec<[f64; 2]>) -> f64 {
         let pose = self.pose();
-        super::shape_sample(self.model, &mut self.cm_frame, pose, t, points)
+        self.body.place_cms(schedule, pose, t, points)
     }
 
-    fn step(&mut self, t: f64, dt: f64, stats: &mut ContactStats) -> Result<(), SimError> {
+    fn diagnostics(&self) -> Diagnostics {
+        self.body.diagnostics()
+    }
+
+    fn step(
+        &mut self,
+        schedule: &dyn GaitSchedule,
+        t: f64,
+        dt: f64,
+        stats: &mut ContactStats,
+    ) -> Result<(), SimError> {
         let t_mid = t + 0.5 * dt;
         let theta_mid = self.pose.theta + 0.5 * dt * self.twist[2];
         let x_mid = self.pose.x + 0.5 * dt * self.twist[0];
         let y_mid = self.pose.y + 0.5 * dt * self.twist[1];
-        self.model.eval_points(t_mid, &mut self.frame);
+        let ShapeBody {
+            models,
+            terrain,
+            sample,
+            ..
+        } = &mut self.body;
+        let terrain: &Terrain = terrain;
+        models.eval(schedule, t_mid, Part::Points, sample);
         let guess = self.mid_stance.unwrap_or(self.stance);
-        let solve = |guess| {
-            stand_with_rates(
-                self.terrain,
-                self.model.mass,
-                &self.frame.points,
-                Some(&self.frame.point_rates),
-                x_mid,
-                y_mid,
-                theta_mid,
-                guess,
-            )
+        let body = ContactBody {
+            mass: models.mass(),
+            points: &sample.points,
+            elements: &models.layout.elements,
         };
+        let rates = Some(sample.point_rates.as_slice());
+        let at = (x_mid, y_mid, theta_mid);
         // From the last stance; failing that, from level ground.
-        let (s, u_dot) = solve(Some(guess))
-            .or_else(|| solve(None))
-            .ok_or_else(|| Self::unstable(t_mid, "no vertical balance (the mesh cannot stand)"))?;
+        let (s, u_dot) = stand_with_rates(terrain, &body, rates, at, Some(guess))
+            .or_else(|| stand_with_rates(terrain, &body, rates, at, None))
+            .ok_or_else(|| {
+                SimError::unstable(t_mid, "no vertical balance (the mesh cannot stand)")
+            })?;
         self.mid_stance = Some((s.z, s.roll, s.pitch));
-        let drifts = drift_velocities(
-            &self.frame.points,
-            &self.frame.point_rates,
-            theta_mid,
-            &s,
-            &u_dot,
-        );
-        let mut weights = Vec::with_capacity(s.normals.len());
-        let mut levers = Vec::with_capacity(s.normals.len());
-        let mut drift2 = Vec::with_capacity(s.normals.len());
-        for (i, &n) in s.normals.iter().enumerate() {
-            let o = s.offsets[i];
-            weights.push(n * self.terrain.friction(x_mid + o.x, y_mid + o.y));
-            levers.push(Vector2::new(o.x, o.y));
-            drift2.push(Vector2::new(drifts[i].x, drifts[i].y));
-        }
-        let (nu, _) = min_dissipation(&weights, &levers, &drift2, self.twist, self.eps_min)
-            .ok_or_else(|| Self::unstable(t_mid, "no friction balance (no loaded contact)"))?;
-        let slips: Vec<f64> = (0..weights.len())
-            .map(|i| {
-                let r = levers[i];
-                (Vector2::new(nu[0] - nu[2] * r.y, nu[1] + nu[2] * r.x) + drift2[i]).norm()
+        let drifts = drift_velocities(&sample.points, &sample.point_rates, theta_mid, &s, &u_dot);
+        let contacts: Vec<FrictionContact> = s
+            .normals
+            .iter()
+            .enumerate()
+            .map(|(i, &n)| {
+                let o = s.offsets[i];
+                FrictionContact {
+                    load: n * terrain.friction(x_mid + o.x, y_mid + o.y),
+                    lever: Vector2::new(o.x, o.y),
+                    drift: Vector2::new(drifts[i].x, drifts[i].y),
+                    element: models.layout.elements[i],
+                }
             })
             .collect();
+        let law = terrain.contact();
+        let (nu, _) = min_dissipation(law, &contacts, self.twist, self.eps_min)
+            .ok_or_else(|| SimError::unstable(t_mid, "no friction balance (no loaded contact)"))?;
+        let slips: Vec<f64> = contacts.iter().map(|c| c.slip(&nu).norm()).collect();
         stats.record(&s.normals, &slips, nu[0].hypot(nu[1]), s.max_depth);
         // The twist in the body's heading frame at the midpoint, applied from the start pose.
         let (sn, cs) = theta_mid.sin_cos();
@@ -131,8 +145,8 @@ impl Engine for QuasiStatic<'_> {
         };
         self.pose = self.pose.advanced(&start_twist, dt);
         self.twist = nu;
-        if s.max_depth > 0.5 * self.model.cm_size {
-            return Err(Self::unstable(
+        if s.max_depth > 0.5 * models.cm_size() {
+            return Err(SimError::unstable(
                 t_mid,
                 "contacts sink deeper than half a CM: the ground is too soft",
             ));
@@ -146,7 +160,7 @@ impl Engine for QuasiStatic<'_> {
             s.pitch + half * u_dot[2],
         );
         if !self.pose.x.is_finite() || !self.pose.theta.is_finite() {
-            return Err(Self::unstable(t + dt, "non-finite pose"));
+            return Err(SimError::unstable(t + dt, "non-finite pose"));
         }
         Ok(())
     }

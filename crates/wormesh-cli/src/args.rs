@@ -1,0 +1,95 @@
+//! Options shared by the commands: the gait, the formation, the engine.
+
+use anyhow::{bail, Result};
+use wormesh_core::{Formation, Gait};
+use wormesh_sim::EngineConfig;
+use wormesh_study::{inputs, Source};
+
+/// A gait, its formation and overrides.
+#[derive(Debug, clap::Args)]
+pub struct GaitArgs {
+    /// A preset name (see `wormesh presets`) or a gait TOML file.
+    #[arg(long, short = 'g')]
+    pub gait: String,
+    /// A formation: `imc` (default), `wormesh2-prototype` or a TOML file.
+    #[arg(long, short = 'f')]
+    pub formation: Option<String>,
+    /// Override a gait value: NAME=VALUE (e.g. sigma=1.5pi, A_h=pi/60, A_h2=pi/64, Mjy3.Delta=0.1pi).
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    pub set: Vec<String>,
+}
+
+impl GaitArgs {
+    /// The formation and the resolved gait.
+    pub fn load(&self) -> Result<(Formation, Gait)> {
+        Ok(inputs::formation_and_gait(
+            self.formation.as_deref(),
+            &self.gait,
+            &self.set,
+        )?)
+    }
+}
+
+/// The sources of motion, one vocabulary for every command.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum EngineName {
+    /// The shape-driven engine, quasi-static (force balance at every step).
+    Shape,
+    /// The shape-driven engine, inertial (Newton-Euler of the composite body).
+    ShapeInertial,
+    /// The joint-level engine on rapier3d, position servos.
+    Rapier,
+    /// The joint-level engine, the firmware nodes on a simulated CAN bus driving DC motors.
+    RapierFirmware,
+    /// The kinematic model (Eqs. 2-9; `predict` runs it on its own).
+    Kinematics,
+}
+
+/// The engine and its solver settings.
+#[derive(Debug, clap::Args)]
+pub struct EngineArgs {
+    /// The engine.
+    #[arg(long, value_enum, default_value_t = EngineName::Shape)]
+    pub engine: EngineName,
+    /// Rapier engines: the longest solver substep, s [default: 1/240].
+    #[arg(long)]
+    pub substep: Option<f64>,
+    /// Rapier engines: Gauss-Seidel iterations per substep [default: 8].
+    #[arg(long)]
+    pub iterations: Option<usize>,
+}
+
+impl EngineArgs {
+    /// The source with the settings applied.
+    pub fn source(&self) -> Result<Source> {
+        let name = match self.engine {
+            EngineName::Shape => "shape",
+            EngineName::ShapeInertial => "shape-inertial",
+            EngineName::Rapier => "rapier",
+            EngineName::RapierFirmware => "rapier-firmware",
+            EngineName::Kinematics => "kinematics",
+        };
+        let mut source = Source::parse(name)?;
+        match &mut source {
+            Source::Engine(EngineConfig::Rapier(c)) => {
+                c.substep = self.substep.unwrap_or(c.substep);
+                c.iterations = self.iterations.unwrap_or(c.iterations);
+            }
+            _ if self.substep.is_some() || self.iterations.is_some() => bail!(
+                "`--substep` and `--iterations` set the rapier engine's solver: add `--engine rapier` or `--engine rapier-firmware`"
+            ),
+            _ => {}
+        }
+        Ok(source)
+    }
+
+    /// The engine (not the kinematic model), with the settings applied.
+    pub fn engine(&self) -> Result<EngineConfig> {
+        match self.source()? {
+            Source::Engine(e) => Ok(e),
+            Source::Kinematics => {
+                bail!("`--engine kinematics` is the kinematic model: run it with `wormesh predict`")
+            }
+        }
+    }
+}

@@ -1,0 +1,177 @@
+//! How friction sets the horizontal motion of the mesh in the quasi-static mode: the
+//! planar twist of least dissipation, the balance of the friction forces and moments.
+
+use super::stance::{orientation, orientation_derivatives, Stance};
+use super::{ContactModel, Element};
+use nalgebra::{Matrix3, Vector2, Vector3};
+
+/// One loaded contact of the friction balance.
+#[derive(Debug, Clone, Copy)]
+pub struct FrictionContact {
+    /// Friction load mu N, N.
+    pub load: f64,
+    /// Horizontal offset from the centre of mass (world axes), m.
+    pub lever: Vector2<f64>,
+    /// Horizontal velocity of the point from the shape's motion and the tilt, m/s.
+    pub drift: Vector2<f64>,
+    /// What the point stands for.
+    pub element: Element,
+}
+
+impl FrictionContact {
+    /// The point's slip for the body twist `nu` = (V_X, V_Y, omega), m/s.
+    pub fn slip(&self, nu: &Vector3<f64>) -> Vector2<f64> {
+        Vector2::new(nu[0] - nu[2] * self.lever.y, nu[1] + nu[2] * self.lever.x) + self.drift
+    }
+}
+
+/// World velocity of each contact point from the shape's motion and the tilt rates
+/// (the body's planar twist excluded), m/s.
+pub fn drift_velocities(
+    points: &[Vector3<f64>],
+    rates: &[Vector3<f64>],
+    theta: f64,
+    stance: &Stance,
+    u_dot: &Vector3<f64>,
+) -> Vec<Vector3<f64>> {
+    let r = orientation(theta, stance.roll, stance.pitch).into_inner();
+    let (dr_roll, dr_pitch) = orientation_derivatives(theta, stance.roll, stance.pitch);
+    points
+        .iter()
+        .zip(rates)
+        .map(|(p, v)| {
+            r * v + (dr_roll * p) * u_dot[1] + (dr_pitch * p) * u_dot[2] + Vector3::z() * u_dot[0]
+        })
+        .collect()
+}
+
+/// The planar twist (V_X, V_Y, omega) that minimises the dissipation of the contact
+/// model's friction, D = sum_i mu_i N_i |u_i| for Coulomb, u_i = V + omega z x r_i + s_i:
+/// the quasi-static balance of friction forces and moments (a convex problem). The
+/// non-smooth |u| is regularised at a slip scale eps taken down to `eps_min` m/s,
+/// warm-started from `guess`.
+pub fn min_dissipation(
+    law: &dyn ContactModel,
+    contacts: &[FrictionContact],
+    guess: Vector3<f64>,
+    eps_min: f64,
+) -> Option<(Vector3<f64>, f64)> {
+    // Only loaded contacts take part.
+    let loaded: Vec<&FrictionContact> = contacts.iter().filter(|c| c.load > 0.0).collect();
+    let total: f64 = loaded.iter().map(|c| c.load).sum();
+    if total <= 0.0 {
+        return None;
+    }
+    let cost = |nu: &Vector3<f64>, eps: f64| -> f64 {
+        loaded
+            .iter()
+            .map(|c| law.dissipation(c.element, c.load, c.slip(nu), eps))
+            .sum()
+    };
+    let newton =
+        |mut nu: Vector3<f64>, eps: f64, max_iter: usize| -> Option<(Vector3<f64>, bool)> {
+            for _ in 0..max_iter {
+                let mut grad = Vector3::zeros();
+                let mut hess = Matrix3::zeros();
+                for c in &loaded {
+                    let (force, jacobian) = law.tangential(c.element, c.load, c.slip(&nu), eps);
+                    let r = c.lever;
+                    // dD/du = -force; d u / d nu = [[1, 0, -r_y], [0, 1, r_x]].
+                    let g2 = -force;
+                    let h2 = -jacobian;
+                    let b = nalgebra::Matrix2x3::new(1.0, 0.0, -r.y, 0.0, 1.0, r.x);
+                    grad += b.transpose() * g2;
+                    hess += b.transpose() * h2 * b;
+                }
+                if grad.norm() < 1e-12 * total {
+                    return Some((nu, true));
+                }
+                let trace = hess.trace().max(1e-300);
+                let step = (hess + Matrix3::identity() * (1e-14 * trace))
+                    .lu()
+                    .solve(&(-grad))?;
+                let c0 = cost(&nu, eps);
+                let mut alpha = 1.0;
+                let mut moved = false;
+                for _ in 0..50 {
+                    let trial = nu + step * alpha;
+                    if cost(&trial, eps) <= c0 + 1e-4 * alpha * grad.dot(&step) {
+                        nu = trial;
+                        moved = true;
+                        break;
+                    }
+                    alpha *= 0.5;
+                }
+                if !moved || (step * alpha).norm() < 1e-16 {
+                    return Some((nu, moved));
+                }
+            }
+            Some((nu, false))
+        };
+    // Straight at the smallest regularisation from the warm start; if Newton does not
+    // settle there, continuation from a smooth problem down to it.
+    let (mut nu, settled) = newton(guess, eps_min, 30)?;
+    if !settled {
+        nu = guess;
+        let mut eps = 1e-4_f64.max(eps_min);
+        loop {
+            nu = newton(nu, eps, 60)?.0;
+            if eps <= eps_min {
+                break;
+            }
+            eps = (eps * 0.01).max(eps_min);
+        }
+    }
+    nu.iter()
+        .all(|v| v.is_finite())
+        .then(|| (nu, cost(&nu, 0.0)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::contact::Coulomb;
+
+    fn contacts(
+        loads: &[f64],
+        levers: &[(f64, f64)],
+        drifts: &[(f64, f64)],
+    ) -> Vec<FrictionContact> {
+        (0..loads.len())
+            .map(|i| FrictionContact {
+                load: loads[i],
+                lever: Vector2::new(levers[i].0, levers[i].1),
+                drift: Vector2::new(drifts[i].0, drifts[i].1),
+                element: Element::CmBottom,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn friction_balance_of_a_pivot_and_of_symmetric_drifts() {
+        // Two equal contacts drifting in opposite directions along x: the body stays.
+        let law = Coulomb {
+            stiffness: 2e4,
+            damping: 0.0,
+        };
+        let c = contacts(
+            &[1.0, 1.0],
+            &[(0.0, 0.1), (0.0, -0.1)],
+            &[(0.01, 0.0), (-0.01, 0.0)],
+        );
+        let (nu, _) = min_dissipation(&law, &c, Vector3::zeros(), 1e-12).unwrap();
+        // Opposite drifts at +-y: a pure rotation cancels both exactly (omega = 0.1).
+        assert!(
+            nu[0].abs() < 1e-9 && nu[1].abs() < 1e-9 && (nu[2] - 0.1).abs() < 1e-6,
+            "{nu}"
+        );
+        // A heavily loaded contact sticks: the body moves so that it does not slip.
+        let c = contacts(
+            &[10.0, 1.0, 1.0],
+            &[(0.0, 0.0), (0.1, 0.0), (-0.1, 0.0)],
+            &[(0.002, 0.0), (0.0, 0.0), (0.0, 0.0)],
+        );
+        let (nu, _) = min_dissipation(&law, &c, Vector3::zeros(), 1e-12).unwrap();
+        assert!((nu[0] + 0.002).abs() < 1e-9 && nu[1].abs() < 1e-9, "{nu}");
+    }
+}

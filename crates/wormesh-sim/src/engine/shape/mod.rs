@@ -1,0 +1,118 @@
+//! The shape-driven engine: the body's shape is prescribed by the gait (the core's closed
+//! mesh shape, [`body_model`]), and its motion over the ground follows from the contact
+//! forces alone: quasi-static ([`QuasiStatic`]: force and moment balance at every step)
+//! or inertial ([`Inertial`]: Newton-Euler of the composite body).
+
+pub mod body_model;
+mod inertial;
+mod quasi_static;
+
+pub use body_model::{BodyModel, BodyModels, BodySample, Part};
+pub use inertial::Inertial;
+pub use quasi_static::QuasiStatic;
+
+use crate::contact::stance::{stand, ContactBody, Stance};
+use crate::simulation::{Diagnostics, SimError};
+use crate::terrain::Terrain;
+use nalgebra::Rotation3;
+use wormesh_core::kinematics::Pose2;
+use wormesh_core::schedule::GaitSchedule;
+use wormesh_core::Formation;
+
+/// Settings of the shape engine's body models.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ShapeConfig {
+    /// Shape instants solved per cycle of a gait.
+    pub shape_samples: usize,
+    /// Fourier harmonics of a gait's body model.
+    pub harmonics: usize,
+}
+
+impl Default for ShapeConfig {
+    fn default() -> Self {
+        Self {
+            shape_samples: 64,
+            harmonics: 20,
+        }
+    }
+}
+
+/// Settings of the quasi-static mode.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct QuasiStaticConfig {
+    /// The body models.
+    pub shape: ShapeConfig,
+    /// Smallest friction regularisation of the friction balance, m/s.
+    pub eps_min: f64,
+}
+
+impl Default for QuasiStaticConfig {
+    fn default() -> Self {
+        Self {
+            shape: ShapeConfig::default(),
+            eps_min: 1e-9,
+        }
+    }
+}
+
+/// What both modes hold: the body models of the run, the ground, and the samples the
+/// models are evaluated into.
+struct ShapeBody<'a> {
+    models: BodyModels<'a>,
+    terrain: &'a Terrain,
+    /// The contact points (and inertia) of the current step.
+    sample: BodySample,
+    /// The CM centres of the trajectory sample.
+    cm_sample: BodySample,
+}
+
+impl<'a> ShapeBody<'a> {
+    fn new(formation: &'a Formation, terrain: &'a Terrain, config: &ShapeConfig) -> Self {
+        Self {
+            models: BodyModels::new(formation, config.shape_samples, config.harmonics),
+            terrain,
+            sample: BodySample::default(),
+            cm_sample: BodySample::default(),
+        }
+    }
+
+    /// The stable stance of the body at t = 0 on the ground at the origin, heading 0.
+    fn initial_stance(&mut self, schedule: &dyn GaitSchedule) -> Result<Stance, SimError> {
+        self.models
+            .eval(schedule, 0.0, Part::Points, &mut self.sample);
+        let body = ContactBody {
+            mass: self.models.mass(),
+            points: &self.sample.points,
+            elements: &self.models.layout.elements,
+        };
+        stand(self.terrain, &body, (0.0, 0.0, 0.0), None)
+            .ok_or_else(|| SimError::unstable(0.0, "no vertical balance at the start"))
+    }
+
+    /// The trajectory sample: the CMs of the shape at `t` placed by the body pose (planar
+    /// pose and full orientation); returns the body heading.
+    fn place_cms(
+        &mut self,
+        schedule: &dyn GaitSchedule,
+        (pose, rot): (Pose2, Rotation3<f64>),
+        t: f64,
+        points: &mut Vec<[f64; 2]>,
+    ) -> f64 {
+        self.models
+            .eval(schedule, t, Part::Cms, &mut self.cm_sample);
+        points.clear();
+        points.push([pose.x, pose.y]);
+        for c in &self.cm_sample.cms {
+            let o = rot * c;
+            points.push([pose.x + o.x, pose.y + o.y]);
+        }
+        pose.theta
+    }
+
+    fn diagnostics(&self) -> Diagnostics {
+        Diagnostics {
+            closure_residual: Some(self.models.closure_residual()),
+            joints: None,
+        }
+    }
+}

@@ -1,0 +1,69 @@
+//! The paper's cases (its figures and tables) as runs of the toolkit's gaits, and the
+//! extra runs its claims need.
+
+use crate::error::StudyError;
+use wormesh_core::gait::presets;
+use wormesh_core::{Formation, Gait};
+
+/// A paper case: a preset, overrides, and what the paper shows.
+#[derive(Debug, Clone, Copy)]
+pub struct Case {
+    /// The case's name in reports.
+    pub name: &'static str,
+    /// The preset it starts from.
+    pub preset: &'static str,
+    /// `NAME=VALUE` overrides.
+    pub sets: &'static [&'static str],
+    /// What the paper shows; empty for the extra runs of the claims.
+    pub paper: &'static str,
+}
+
+impl Case {
+    /// The gait of the case on `formation`.
+    pub fn gait(&self, formation: &Formation) -> Result<Gait, StudyError> {
+        let mut spec = presets::spec("preset", self.preset)?;
+        for s in self.sets {
+            spec.set(s)?;
+        }
+        Ok(Gait::resolve(&spec, formation)?)
+    }
+}
+
+/// The paper's cases, in the report's order.
+pub const CASES: &[Case] = &[
+    Case { name: "fig9a", preset: "fig9a", sets: &[], paper: "Fig. 9a: omnidirectional, slightly curved; chain ends M32 and M12 travel 24.8 and 22.2 mm per cycle" },
+    Case { name: "fig9d", preset: "fig9d", sets: &[], paper: "Fig. 9d: A_h pi/60 on first JMs, pi/64 on second: the path straightens" },
+    Case { name: "fig9e", preset: "fig9e", sets: &[], paper: "Fig. 9e: beta = pi, motion transverse to the chains only" },
+    Case { name: "pedal", preset: "pedal", sets: &[], paper: "Fig. 9f: A_h = 0, beta != pi: pedal wave, motion along the chains only" },
+    Case { name: "sigma-flipped", preset: "fig9a", sets: &["sigma=1.5pi", "name=sigma-flipped"], paper: "Fig. 9f: sigma = 1.5 pi moves towards X > 0, sigma = 0.5 pi towards X < 0" },
+    Case { name: "table2", preset: "table2", sets: &[], paper: "Table 2, Figs. 11-12 (prototype): straight, transverse, 2.5 mm/s" },
+    Case { name: "table3", preset: "table3", sets: &[], paper: "Table 3, Figs. 13-14 (prototype): v_x = 4.13, v_y = 1.53 mm/s (200 mm in x, 100 mm in y)" },
+    Case { name: "table4", preset: "table4", sets: &[], paper: "Table 4, Figs. 15-16 (prototype): turns, steering radius 1860 mm" },
+];
+
+/// The extra runs the claims need beside the paper's cases.
+pub const EXTRA: &[Case] = &[
+    Case {
+        name: "table3-sigma-flipped",
+        preset: "table3",
+        sets: &["sigma=1.5pi", "name=table3-sigma-flipped"],
+        paper: "",
+    },
+    Case {
+        name: "table3-delta0.4",
+        preset: "table3",
+        sets: &["Delta=0.4pi", "name=table3-delta0.4"],
+        paper: "",
+    },
+    Case {
+        name: "table4-delta1-0.25",
+        preset: "table4",
+        sets: &["Delta1=0.25pi", "name=table4-delta1-0.25"],
+        paper: "",
+    },
+];
+
+/// Every run of a reproduction: the cases, then the extra runs.
+pub fn all() -> impl Iterator<Item = &'static Case> {
+    CASES.iter().chain(EXTRA)
+}

@@ -1,0 +1,287 @@
+//! The paper's claims C1-C7 (docs/model.md, "5. The paper's claims"), written once: the
+//! tests of every engine and `wormesh reproduce` check them with the same code and the
+//! same thresholds.
+
+use crate::source::{Outcome, Source};
+
+/// Smallest speed that counts as motion, m/s: 0.1 mm/s, an eighth of the slowest paper
+/// case on the default engine (table2, 0.87 mm/s) and far above the numerical noise of
+/// a still mesh (below 1e-10 m/s on the shape engine).
+pub const MIN_SPEED: f64 = 1e-4;
+
+/// Largest cross component of a motion the paper calls one-directional (C1, C2), and
+/// smallest component of one it calls omnidirectional (C4), relative to the speed:
+/// 5 %. The joint-level engine's solver drifts a mirror-symmetric gait by up to 1-3 %
+/// of its speed (docs/simulation.md, solver study); 5 % stays clear of that.
+pub const CROSS: f64 = 0.05;
+
+/// Smallest heading change per cycle that counts as turning (C5, C6), rad: 1e-3 rad
+/// (0.06 deg), above the straight gaits' turning on every engine (at most 0.016 deg per
+/// cycle, rapier's solver asymmetry) and well below table4's 3-4 deg per cycle.
+pub const MIN_TURN: f64 = 1e-3;
+
+/// Smallest relative difference of the chain ends' travel that counts as unequal (C6):
+/// 1 %, a tenth of the paper's 24.8 against 22.2 mm (11 %), above the engines' 0-0.4 %.
+pub const UNEQUAL_ENDS: f64 = 0.01;
+
+/// Largest relative error against the prototype's figures (C7): 25 %, the agreement the
+/// toolkit aims for with a calibrated but physically bounded model.
+pub const PROTOTYPE_TOLERANCE: f64 = 0.25;
+
+/// The prototype's figures (C7): table2 speed, table3 v_x and v_y (mm/s), table4's
+/// steering radius (mm).
+pub const PROTOTYPE: [(&str, f64); 4] = [
+    ("table2 speed (mm/s)", 2.5),
+    ("table3 v_x (mm/s)", 4.13),
+    ("table3 v_y (mm/s)", 1.53),
+    ("table4 turning radius (mm)", 1860.0),
+];
+
+/// One claim checked against one source (or against the engines together, for C6).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ClaimCheck {
+    /// `C1` ... `C7`.
+    pub id: &'static str,
+    /// The source's label, or `engines`.
+    pub source: String,
+    /// Whether the measured figures hold the claim.
+    pub held: bool,
+    /// The measured figures and the condition, in words.
+    pub text: String,
+}
+
+/// The outcome of a case (by name) for a source, if it was run.
+pub type Lookup<'a> = dyn Fn(&str, &Source) -> Option<&'a Outcome> + 'a;
+
+fn mm(v: f64) -> f64 {
+    v * 1e3 + 0.0
+}
+
+/// |a| / |b| (infinite for b = 0).
+fn ratio(a: f64, b: f64) -> f64 {
+    if b != 0.0 {
+        a.abs() / b.abs()
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// The angle of the motion from the chains, degrees (0: along them, 90: across).
+fn from_chains(o: &Outcome) -> f64 {
+    o.v[0].abs().atan2(o.v[1].abs()).to_degrees()
+}
+
+/// C1: the pedal wave (A_h = 0, beta != pi) moves along the chains only.
+pub fn c1(pedal: &Outcome) -> (bool, String) {
+    let r = ratio(pedal.v[0], pedal.v[1]);
+    (
+        pedal.v[1].abs() > MIN_SPEED && r < CROSS,
+        format!(
+            "pedal |v_x|/|v_y| = {r:.2e} (v_y = {:.3} mm/s); held below {CROSS}",
+            mm(pedal.v[1])
+        ),
+    )
+}
+
+/// C2: beta = pi moves across the chains only, towards x < 0 for sigma = 0.5 pi (the
+/// toolkit's sign convention, docs/kinematics.md).
+pub fn c2(fig9e: &Outcome, table2: &Outcome) -> (bool, String) {
+    let one = |o: &Outcome| o.v[0] < -MIN_SPEED && ratio(o.v[1], o.v[0]) < CROSS;
+    (
+        one(fig9e) && one(table2),
+        format!(
+            "|v_y|/|v_x| = {:.2e} (fig9e, v_x = {:.3} mm/s), {:.2e} (table2, v_x = {:.3} mm/s); held below {CROSS} with v_x < 0",
+            ratio(fig9e.v[1], fig9e.v[0]),
+            mm(fig9e.v[0]),
+            ratio(table2.v[1], table2.v[0]),
+            mm(table2.v[0])
+        ),
+    )
+}
+
+/// C3: flipping sigma between 0.5 pi and 1.5 pi flips the transverse direction.
+pub fn c3(pairs: &[(&str, &Outcome, &Outcome)]) -> (bool, String) {
+    let held = pairs.iter().all(|(_, a, b)| a.v[0] * b.v[0] < 0.0);
+    let text = pairs
+        .iter()
+        .map(|(name, a, b)| {
+            format!(
+                "{name} v_x = {:.3} (sigma = 0.5 pi) and {:.3} mm/s (1.5 pi)",
+                mm(a.v[0]),
+                mm(b.v[0])
+            )
+        })
+        .collect::<Vec<_>>()
+        .join("; ");
+    (held, text)
+}
+
+/// C4: beta != pi with A_v, A_h != 0 moves in both components; more A_h turns the
+/// direction towards the transverse.
+pub fn c4(table3: &Outcome, more_a_h: &Outcome) -> (bool, String) {
+    let speed = table3.speed();
+    let both =
+        speed > MIN_SPEED && table3.v[0].abs() > CROSS * speed && table3.v[1].abs() > CROSS * speed;
+    (
+        both && from_chains(more_a_h) > from_chains(table3),
+        format!(
+            "table3 v = ({:.3}, {:.3}) mm/s, {:.1} deg off the chains; with Delta = 0.4 pi {:.1} deg",
+            mm(table3.v[0]),
+            mm(table3.v[1]),
+            from_chains(table3),
+            from_chains(more_a_h)
+        ),
+    )
+}
+
+/// C5: unequal A_h between first and second JMs turns the robot, the side with the larger
+/// A_h travels further, and the turning rate grows with the difference.
+pub fn c5(table4: &Outcome, smaller_difference: &Outcome) -> (bool, String) {
+    let turn = table4.heading_per_cycle.abs();
+    (
+        turn > MIN_TURN
+            && table4.turning_radius.is_some()
+            && table4.ends[0] > table4.ends[1]
+            && smaller_difference.heading_per_cycle.abs() < turn,
+        format!(
+            "table4 turns {:.3} deg/cycle; first ends (A_h 0.192 pi) {:.1} vs last ends (0.048 pi) {:.1} mm/cycle; \
+             with a smaller difference (Delta1 = 0.25 pi) {:.3} deg/cycle",
+            table4.heading_per_cycle.to_degrees(),
+            mm(table4.ends[0]),
+            mm(table4.ends[1]),
+            smaller_difference.heading_per_cycle.to_degrees()
+        ),
+    )
+}
+
+/// C6 on one engine: fig9a (equal A_h) curves slightly with unequal end travel, and
+/// fig9d (an A_h gradient) runs straighter.
+pub fn c6(fig9a: &Outcome, fig9d: &Outcome) -> (bool, String) {
+    let unequal =
+        (fig9a.ends[0] - fig9a.ends[1]).abs() / (0.5 * (fig9a.ends[0] + fig9a.ends[1])).max(1e-12);
+    (
+        fig9a.heading_per_cycle.abs() > MIN_TURN
+            && fig9d.heading_per_cycle.abs() < fig9a.heading_per_cycle.abs()
+            && unequal > UNEQUAL_ENDS,
+        format!(
+            "fig9a {:.4} deg/cycle, ends {:.2} / {:.2} mm ({:.1} % apart); fig9d {:.4} deg/cycle",
+            fig9a.heading_per_cycle.to_degrees(),
+            mm(fig9a.ends[0]),
+            mm(fig9a.ends[1]),
+            100.0 * unequal,
+            fig9d.heading_per_cycle.to_degrees()
+        ),
+    )
+}
+
+/// C7 on one engine: the prototype's figures within [`PROTOTYPE_TOLERANCE`].
+pub fn c7(table2: &Outcome, table3: &Outcome, table4: &Outcome) -> (bool, String) {
+    let got = [
+        mm(table2.speed()),
+        mm(table3.v[0].abs()),
+        mm(table3.v[1].abs()),
+        table4.turning_radius.map(mm).unwrap_or(f64::INFINITY),
+    ];
+    let errors: Vec<f64> = got
+        .iter()
+        .zip(PROTOTYPE)
+        .map(|(g, (_, want))| (g - want) / want)
+        .collect();
+    let text = got
+        .iter()
+        .zip(PROTOTYPE)
+        .zip(&errors)
+        .map(|((g, (name, want)), e)| format!("{name} {g:.2} (paper {want}, {:+.0} %)", 100.0 * e))
+        .collect::<Vec<_>>()
+        .join("; ");
+    (
+        errors.iter().all(|e| e.abs() <= PROTOTYPE_TOLERANCE),
+        format!(
+            "{text}; held when all are within {:.0} %",
+            100.0 * PROTOTYPE_TOLERANCE
+        ),
+    )
+}
+
+/// C1-C7 with the measured figures: C1-C5 for every source, C6 once for the engines
+/// together (held if any engine holds it), C7 for every engine. A claim whose runs are
+/// missing is left out.
+pub fn check(sources: &[Source], get: &Lookup) -> Vec<ClaimCheck> {
+    let mut out = Vec::new();
+    let mut push = |id, source: &str, (held, text): (bool, String)| {
+        out.push(ClaimCheck {
+            id,
+            source: source.to_string(),
+            held,
+            text,
+        })
+    };
+    for s in sources {
+        let at = |name: &str| get(name, s);
+        let tag = s.label();
+        if let Some(pedal) = at("pedal") {
+            push("C1", tag, c1(pedal));
+        }
+        if let (Some(e), Some(t2)) = (at("fig9e"), at("table2")) {
+            push("C2", tag, c2(e, t2));
+        }
+        let pairs: Vec<(&str, &Outcome, &Outcome)> = [
+            ("fig9a", "sigma-flipped"),
+            ("table3", "table3-sigma-flipped"),
+        ]
+        .iter()
+        .filter_map(|(a, b)| Some((*a, at(a)?, at(b)?)))
+        .collect();
+        if !pairs.is_empty() {
+            push("C3", tag, c3(&pairs));
+        }
+        if let (Some(t3), Some(t3b)) = (at("table3"), at("table3-delta0.4")) {
+            push("C4", tag, c4(t3, t3b));
+        }
+        if let (Some(t4), Some(t4b)) = (at("table4"), at("table4-delta1-0.25")) {
+            push("C5", tag, c5(t4, t4b));
+        }
+    }
+    let engines: Vec<&Source> = sources
+        .iter()
+        .filter(|s| **s != Source::Kinematics)
+        .collect();
+    let c6s: Vec<(bool, String)> = engines
+        .iter()
+        .filter_map(|s| {
+            let (held, text) = c6(get("fig9a", s)?, get("fig9d", s)?);
+            Some((held, format!("{}: {text}", s.label())))
+        })
+        .collect();
+    if !c6s.is_empty() {
+        let mut text: Vec<String> = c6s.iter().map(|c| c.1.clone()).collect();
+        text.push(
+            "paper: ends 24.8 / 22.2 mm (11 % apart), curved; fig9d straight. For sigma = 0.5 pi and equal \
+             amplitudes, turning the mirror-symmetric mesh by 180 deg and reversing time maps the gait onto \
+             itself, so a rate-independent model (the kinematic model, the quasi-static engine) cannot turn; a \
+             curve can only come from rate-dependent effects or an asymmetric mesh or ground (docs/model.md, \
+             \"4. The locomotion kinematics\")"
+                .into(),
+        );
+        push("C6", "engines", (c6s.iter().any(|c| c.0), text.join("; ")));
+    }
+    for s in &engines {
+        if let (Some(t2), Some(t3), Some(t4)) =
+            (get("table2", s), get("table3", s), get("table4", s))
+        {
+            let (held, text) = c7(t2, t3, t4);
+            push(
+                "C7",
+                s.label(),
+                (
+                    held,
+                    format!(
+                        "{text}; the calibrated prototype: `--formation wormesh2-prototype --terrain \
+                         examples/wormesh2-prototype-terrain.toml` (docs/calibration.md)"
+                    ),
+                ),
+            );
+        }
+    }
+    out
+}

@@ -1,0 +1,78 @@
+//! Reading the inputs of a study: gaits, formations and terrains from preset names or
+//! TOML files, with `NAME=VALUE` overrides; every error names the file.
+
+use crate::error::{Context, StudyError};
+use std::path::Path;
+use wormesh_core::gait::{inherit, presets};
+use wormesh_core::{Formation, Gait, GaitSpec};
+use wormesh_sim::{Terrain, TerrainSpec};
+
+fn read(path: &str) -> Result<String, StudyError> {
+    std::fs::read_to_string(path).map_err(|source| StudyError::Read {
+        path: path.into(),
+        source,
+    })
+}
+
+/// The gait spec of a preset name or a gait TOML file, with `preset` inheritance and the
+/// `NAME=VALUE` overrides `sets` applied in order.
+pub fn gait_spec(gait: &str, sets: &[String]) -> Result<GaitSpec, StudyError> {
+    let mut spec = if let Some(text) = presets::text(gait) {
+        GaitSpec::from_toml(text)?
+    } else if Path::new(gait).is_file() {
+        GaitSpec::from_toml(&read(gait)?).context(|| format!("gait file {gait}"))?
+    } else {
+        return Err(StudyError::Invalid(format!(
+            "`--gait {gait}` is neither a preset ({}) nor a gait file that exists",
+            presets::names().join(", ")
+        )));
+    };
+    spec = inherit(&spec)?;
+    for s in sets {
+        spec.set(s)?;
+    }
+    Ok(spec)
+}
+
+/// The formation of a preset name (`imc`, `wormesh2-prototype`) or a TOML file; None:
+/// the 3x3 isotropic composition.
+pub fn formation(name: Option<&str>) -> Result<Formation, StudyError> {
+    match name {
+        None => Ok(Formation::imc()),
+        Some(name) if Formation::is_preset(name) && !Path::new(name).is_file() => {
+            Ok(Formation::preset(name)?)
+        }
+        Some(path) => {
+            Formation::from_toml(&read(path)?).context(|| format!("formation file {path}"))
+        }
+    }
+}
+
+/// The formation and the resolved gait (preset or file, overrides applied).
+pub fn formation_and_gait(
+    formation_name: Option<&str>,
+    gait: &str,
+    sets: &[String],
+) -> Result<(Formation, Gait), StudyError> {
+    let f = formation(formation_name)?;
+    let spec = gait_spec(gait, sets)?;
+    let g = Gait::resolve(&spec, &f).context(|| format!("gait `{gait}`"))?;
+    Ok((f, g))
+}
+
+/// The terrain spec of a TOML file; None: flat ground with the defaults.
+pub fn terrain_spec(path: Option<&str>) -> Result<TerrainSpec, StudyError> {
+    match path {
+        None => Ok(TerrainSpec::default()),
+        Some(p) => TerrainSpec::from_toml(&read(p)?).context(|| format!("terrain file {p}")),
+    }
+}
+
+/// The terrain of a TOML file (or the default flat ground), validated.
+pub fn terrain(path: Option<&str>) -> Result<Terrain, StudyError> {
+    let spec = terrain_spec(path)?;
+    match path {
+        Some(p) => spec.build().context(|| format!("terrain file {p}")),
+        None => Ok(spec.build()?),
+    }
+}

@@ -1,0 +1,368 @@
+//! The one-gait jobs behind `wormesh simulate`, `predict`, `shape` and `gait targets`:
+//! each runs a gait, writes its outputs (CSV, JSON summary, plot) and returns what it
+//! measured, so that the command line only prints.
+
+use crate::error::StudyError;
+use crate::progress::{Cancel, Progress};
+use crate::reproduce::corner_bodies;
+use crate::source::Source;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use wormesh_core::analysis::{summarize, MotionSummary};
+use wormesh_core::gait::JointTargets;
+use wormesh_core::kinematics::{predict as kinematic_prediction, Prediction, SideVelocityModel};
+use wormesh_core::shape::ShapeSolver;
+use wormesh_core::{Formation, Gait};
+use wormesh_export::summary::{
+    write_json, Motion, PredictionSummary, Provenance, ShapeSummary, SimulationSummary,
+};
+use wormesh_export::trajectory::{write_trajectory, TrajectoryWriter};
+use wormesh_export::{mm, plot, write_file};
+use wormesh_sim::{EngineConfig, RunConfig, Simulation, Terrain};
+
+/// A simulation of one gait.
+#[derive(Debug)]
+pub struct Simulate {
+    /// The formation.
+    pub formation: Formation,
+    /// The gait.
+    pub gait: Gait,
+    /// The ground.
+    pub terrain: Terrain,
+    /// The engine.
+    pub engine: EngineConfig,
+    /// Wave cycles.
+    pub cycles: f64,
+    /// Cycles left out of the averages at the start.
+    pub skip_cycles: usize,
+    /// Time step, s (None: the engine's default).
+    pub dt: Option<f64>,
+    /// Output folder.
+    pub out: PathBuf,
+    /// What asked for it.
+    pub provenance: Provenance,
+}
+
+/// A finished (or interrupted) simulation.
+#[derive(Debug, Clone)]
+pub struct Simulated {
+    /// The summary (written as `summary.json`).
+    pub summary: SimulationSummary,
+    /// The motion over the averaged cycles, SI.
+    pub motion: MotionSummary,
+    /// The bodies the plot shows.
+    pub shown: Vec<String>,
+    /// The summary file.
+    pub summary_json: PathBuf,
+    /// The plot (PNG; an SVG beside it).
+    pub plot: PathBuf,
+}
+
+/// Steps between flushes of the trajectory file and progress reports.
+const REPORT_EVERY: usize = 64;
+
+/// Runs `job`, streaming the trajectory to `trajectory.csv` in its folder, then writes
+/// `summary.json` and the plot `paths.png`. An unstable run stops with an error that
+/// names the file holding the trajectory up to there; Ctrl-C (`cancel`) stops it with the
+/// finished cycles summarised (`interrupted` in the summary).
+pub fn simulate(
+    job: &Simulate,
+    progress: &dyn Progress,
+    cancel: &Cancel,
+) -> Result<Simulated, StudyError> {
+    let wall = std::time::Instant::now();
+    let (formation, gait) = (&job.formation, &job.gait);
+    let run = RunConfig {
+        cycles: job.cycles,
+        dt: job.dt,
+    };
+    let mut sim = Simulation::new(
+        formation,
+        Box::new(gait.clone()),
+        &job.terrain,
+        &job.engine,
+        run,
+    )?;
+    let csv_path = job.out.join("trajectory.csv");
+    let mut csv = TrajectoryWriter::create(&csv_path, &sim.trajectory.bodies)?;
+    csv.write_new(&sim.trajectory)?;
+    progress.start("simulating", sim.total_steps() as u64);
+    let mut written = Ok(());
+    let mut reported = 0;
+    let stepped = sim.run(|sim| {
+        let n = sim.steps_done();
+        if n % REPORT_EVERY == 0 || sim.done() {
+            written = csv.write_new(&sim.trajectory).and_then(|_| csv.flush());
+            progress.advance((n - reported) as u64);
+            reported = n;
+        }
+        written.is_ok() && !cancel.is_cancelled()
+    });
+    progress.finish();
+    written?;
+    csv.write_new(&sim.trajectory)?;
+    csv.flush()?;
+    if let Err(e) = stepped {
+        return Err(StudyError::Invalid(format!(
+            "{e}; the trajectory up to there ({} samples) is in {}",
+            sim.trajectory.len(),
+            csv_path.display()
+        )));
+    }
+    let interrupted = !sim.done();
+    let period = gait.period();
+    let sim_s = sim.time();
+    let summary = summarize(&sim.trajectory, period, job.skip_cycles.min(sim_s as usize))
+        .or_else(|| summarize(&sim.trajectory, period, 0))
+        .ok_or_else(|| {
+            StudyError::Invalid(format!(
+                "{sim_s:.3} s of simulated time is less than one whole cycle ({period:.3} s): nothing to average{}",
+                if interrupted { " (interrupted)" } else { "" }
+            ))
+        })?;
+    let st = &sim.stats;
+    let diagnostics = sim.diagnostics();
+    let joints = diagnostics.joints.as_ref();
+    let [first, last] = summary.chain_end_travel(formation, gait.active);
+    let source = Source::Engine(job.engine.clone());
+    let mut settings = BTreeMap::from([("dt_s".to_string(), sim.dt())]);
+    match &job.engine {
+        EngineConfig::QuasiStatic(c) => {
+            settings.insert("shape_samples".into(), c.shape.shape_samples as f64);
+            settings.insert("harmonics".into(), c.shape.harmonics as f64);
+            settings.insert("eps_min_m_s".into(), c.eps_min);
+        }
+        EngineConfig::Inertial(c) => {
+            settings.insert("shape_samples".into(), c.shape_samples as f64);
+            settings.insert("harmonics".into(), c.harmonics as f64);
+        }
+        EngineConfig::Rapier(c) => {
+            settings.insert("substep_s".into(), c.substep);
+            settings.insert("iterations".into(), c.iterations as f64);
+            settings.insert("servo_stiffness_nm_per_rad".into(), c.servo_stiffness);
+            settings.insert("servo_damping_nms_per_rad".into(), c.servo_damping);
+            settings.insert("passive_damping_nms_per_rad".into(), c.passive_damping);
+            settings.insert("ramp_cycles".into(), c.ramp_cycles);
+        }
+    }
+    let shown = corner_bodies(formation);
+    let names: Vec<&str> = shown.iter().map(String::as_str).collect();
+    let title = format!(
+        "{} on {}: CM paths, {}",
+        gait.name,
+        formation.name,
+        source.label()
+    );
+    let stem = job.out.join("paths");
+    plot::write(&stem, &plot::paths(&title, &sim.trajectory, &names))?;
+    let wall_s = wall.elapsed().as_secs_f64();
+    let record = SimulationSummary {
+        motion: Motion::new(
+            formation,
+            gait,
+            [summary.v_x, summary.v_y],
+            summary.omega,
+            summary.heading_per_cycle,
+            summary.turning_radius,
+            summary.cycles as f64,
+        ),
+        first_ends_mm_per_cycle: mm(first),
+        last_ends_mm_per_cycle: mm(last),
+        engine: source.name().to_string(),
+        engine_label: source.label().to_string(),
+        drive: match &job.engine {
+            EngineConfig::Rapier(c) => Some(c.drive.name().to_string()),
+            _ => None,
+        },
+        engine_settings: settings,
+        terrain: job.terrain.name(),
+        sim_s,
+        wall_s,
+        real_time_factor: sim_s / wall_s,
+        dt_s: sim.dt(),
+        cycles_simulated: sim_s / period,
+        skip_cycles: job.skip_cycles,
+        slip: st.slip_ratio(),
+        per_cycle_displacement_mm: summary
+            .per_cycle_displacement
+            .iter()
+            .filter(|(n, _)| n != "COM")
+            .map(|(n, d)| (n.clone(), mm(*d)))
+            .collect(),
+        normal_force_range_n: [st.normal_range.0, st.normal_range.1],
+        max_sinkage_mm: mm(st.max_depth),
+        loaded_contacts_range: [st.contacts_range.0, st.contacts_range.1],
+        closure_residual_mm: mm(diagnostics.closure_residual.unwrap_or(0.0)),
+        joint_tracking_rms_deg: joints.map(|j| j.tracking_rms.to_degrees()),
+        joint_tracking_max_deg: joints.map(|j| j.tracking_max.to_degrees()),
+        loop_gap_rms_mm: joints.map(|j| mm(j.loop_gap_rms)),
+        loop_gap_max_mm: joints.map(|j| mm(j.loop_gap_max)),
+        interrupted,
+        trajectory_csv: csv_path.display().to_string(),
+        provenance: job.provenance.clone(),
+    };
+    let summary_json = job.out.join("summary.json");
+    write_json(&summary_json, &record)?;
+    Ok(Simulated {
+        summary: record,
+        motion: summary,
+        shown,
+        summary_json,
+        plot: stem.with_extension("png"),
+    })
+}
+
+/// A kinematic prediction (Eqs. 2-9) of `gait` on `formation` over `cycles` cycles,
+/// sampled `samples_per_cycle` times a cycle: `trajectory.csv` and `summary.json` in
+/// `out`.
+pub fn predict(
+    formation: &Formation,
+    gait: &Gait,
+    model: &dyn SideVelocityModel,
+    (cycles, samples_per_cycle): (f64, usize),
+    out: &Path,
+    provenance: Provenance,
+) -> Result<(Prediction, PredictionSummary), StudyError> {
+    if !(cycles.is_finite() && cycles > 0.0 && cycles <= 1e6) {
+        return Err(StudyError::out_of_range(
+            "--cycles",
+            cycles,
+            "a number in (0, 1e6]",
+        ));
+    }
+    if !(1..=10_000).contains(&samples_per_cycle) {
+        return Err(StudyError::out_of_range(
+            "--samples-per-cycle",
+            samples_per_cycle,
+            "1..=10000",
+        ));
+    }
+    let p = kinematic_prediction(formation, gait, model, cycles, samples_per_cycle);
+    let csv = out.join("trajectory.csv");
+    write_trajectory(&csv, &p.trajectory)?;
+    let summary =
+        PredictionSummary::new(formation, gait, &p, &csv.display().to_string(), provenance);
+    write_json(&out.join("summary.json"), &summary)?;
+    Ok((p, summary))
+}
+
+/// The closed mesh shape of `gait` at `samples` instants of one cycle: `shape.csv` (every
+/// CM's pose, mm and degrees) in `out`, and its summary.
+pub fn shape(
+    formation: &Formation,
+    gait: &Gait,
+    samples: usize,
+    out: &Path,
+    provenance: Provenance,
+) -> Result<ShapeSummary, StudyError> {
+    if !(1..=100_000).contains(&samples) {
+        return Err(StudyError::out_of_range("--samples", samples, "1..=100000"));
+    }
+    let mut solver = ShapeSolver::new(formation, gait);
+    let mut text = String::from("t_s,residual_mm,residual_deg,energy_mJ");
+    for c in formation.cells() {
+        for q in ["x_mm", "y_mm", "z_mm", "roll_deg", "pitch_deg", "yaw_deg"] {
+            text.push_str(&format!(",{}_{q}", c.name()));
+        }
+    }
+    text.push('\n');
+    let (mut res_m, mut res_rad, mut max_angle, mut max_energy, mut iters) =
+        (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0);
+    for k in 0..samples {
+        let t = gait.period() * k as f64 / samples as f64;
+        let s = solver.solve(t);
+        res_m = res_m.max(s.residual_m);
+        res_rad = res_rad.max(s.residual_rad);
+        max_angle = max_angle.max(s.max_passive_angle(formation));
+        max_energy = max_energy.max(s.energy);
+        iters = iters.max(s.iterations);
+        text.push_str(&format!(
+            "{t:.6},{:.3e},{:.3e},{:.6}",
+            s.residual_m * 1e3,
+            s.residual_rad.to_degrees(),
+            s.energy * 1e3
+        ));
+        for p in &s.cms {
+            let v = p.translation.vector * 1e3;
+            let (r, pi, y) = p.rotation.euler_angles();
+            for x in [
+                v.x,
+                v.y,
+                v.z,
+                r.to_degrees(),
+                pi.to_degrees(),
+                y.to_degrees(),
+            ] {
+                text.push_str(&format!(",{x:.6}"));
+            }
+        }
+        text.push('\n');
+    }
+    let path = out.join("shape.csv");
+    write_file(&path, &text)?;
+    Ok(ShapeSummary {
+        gait: gait.name.clone(),
+        formation: formation.name.clone(),
+        closure_equations: solver.equations(),
+        free_angles: solver.unknowns(),
+        residual_mm: res_m * 1e3,
+        residual_deg: res_rad.to_degrees(),
+        closed: res_m < 1e-9 && res_rad < 1e-9,
+        max_passive_angle_deg: max_angle.to_degrees(),
+        passive_range_deg: formation.morphology.roll_limit.to_degrees(),
+        max_energy_mj: max_energy * 1e3,
+        max_iterations: iters,
+        samples,
+        shape_csv: path.display().to_string(),
+        provenance,
+    })
+}
+
+/// The joint targets (Eq. 1, every joint of Table 1) and motor targets (phi_1, phi_2 of
+/// every active JM) of `gait` over one cycle at `samples` instants, as CSV in degrees at
+/// `path`; returns the number of active JMs.
+pub fn targets(
+    formation: &Formation,
+    gait: &Gait,
+    samples: usize,
+    path: &Path,
+) -> Result<usize, StudyError> {
+    if !(1..=100_000).contains(&samples) {
+        return Err(StudyError::out_of_range("--samples", samples, "1..=100000"));
+    }
+    let active: Vec<usize> = (0..formation.jms().len())
+        .filter(|&k| gait.wave(k).is_some())
+        .collect();
+    let mut header = vec!["t_s".to_string()];
+    for &k in &active {
+        let names = formation.jms()[k].joint_names();
+        for n in &names[..4] {
+            header.push(format!("{n}_deg"));
+        }
+        header.push(format!("{}_phi1_deg", formation.jms()[k].name));
+        header.push(format!("{}_phi2_deg", formation.jms()[k].name));
+    }
+    let mut text = header.join(",") + "\n";
+    for i in 0..samples {
+        let t = gait.period() * i as f64 / samples as f64;
+        let mut row = vec![format!("{t:.6}")];
+        for &k in &active {
+            if let JointTargets::Active { pitch, yaw } = gait.targets(k, t) {
+                for a in [pitch, pitch, yaw, yaw] {
+                    row.push(format!("{:.6}", a.to_degrees()));
+                }
+            }
+            match gait.motor_targets(k, t) {
+                Some((p1, p2)) => {
+                    row.push(format!("{:.6}", p1.to_degrees()));
+                    row.push(format!("{:.6}", p2.to_degrees()));
+                }
+                None => row.extend([String::new(), String::new()]),
+            }
+        }
+        text.push_str(&row.join(","));
+        text.push('\n');
+    }
+    write_file(path, &text)?;
+    Ok(active.len())
+}

@@ -1,0 +1,23 @@
+//! # wormesh-study
+//!
+//! Studies of WORMESH-II mesh robots, the library behind the command line (every command
+//! is a call of this crate and printing): the paper's cases and its claims C1-C7 written once ([`cases`], [`claims`]),
+//! reproducing the paper ([`reproduce`]), parameter sweeps ([`sweep`]), calibration
+//! ([`calibrate`]), and the one-gait jobs ([`jobs`]: simulate, predict, shape), all over
+//! one source of motion vocabulary ([`Source`]). Long work reports to a
+//! [`progress::Progress`] and stops on a [`progress::Cancel`], keeping what it finished.
+#![warn(missing_docs)]
+
+pub mod calibrate;
+pub mod cases;
+pub mod claims;
+pub mod error;
+pub mod inputs;
+pub mod jobs;
+pub mod progress;
+pub mod reproduce;
+pub mod source;
+pub mod sweep;
+
+pub use error::StudyError;
+pub use source::{Outcome, Source, SOURCE_NAMES};

@@ -1,0 +1,395 @@
+//! Reproducing the paper: every case ([`crate::cases`]) through the kinematic model and
+//! the chosen engines, the claims C1-C7 checked with the measured figures
+//! ([`crate::claims`]), and `report.md` with its plots.
+//!
+//! ```
+//! use wormesh_core::Formation;
+//! use wormesh_study::progress::{Cancel, Silent};
+//! use wormesh_study::reproduce::{reproduce, Reproduce};
+//! use wormesh_study::Source;
+//!
+//! let out = std::env::temp_dir().join(format!("wormesh-doc-reproduce-{}", std::process::id()));
+//! let job = Reproduce {
+//!     formation: Formation::imc(),
+//!     terrain: wormesh_sim::TerrainSpec::default().build().unwrap(),
+//!     sources: vec![Source::Kinematics],
+//!     out: out.clone(),
+//! };
+//! let r = reproduce(&job, &Silent, &Cancel::new()).unwrap();
+//! // The kinematic model holds C1-C5 by construction.
+//! assert!(r.claims.iter().filter(|c| c.id <= "C5").all(|c| c.held));
+//! assert!(out.join("report.md").is_file());
+//! # std::fs::remove_dir_all(&out).unwrap();
+//! ```
+
+use crate::cases::{self, Case, CASES};
+use crate::claims::{self, ClaimCheck};
+use crate::error::{Context, StudyError};
+use crate::progress::{Cancel, Progress};
+use crate::source::{run, Outcome, Source};
+use rayon::prelude::*;
+use std::path::PathBuf;
+use wormesh_core::gait::JointTargets;
+use wormesh_core::kinematics::NoSlip;
+use wormesh_core::{Formation, Gait};
+use wormesh_export::mm;
+use wormesh_export::plot::{self, LinePlot, Plot, Series};
+use wormesh_sim::engine::shape::{BodyModel, BodySample};
+use wormesh_sim::{EngineConfig, Terrain};
+
+/// What to reproduce and where to write it.
+#[derive(Debug)]
+pub struct Reproduce {
+    /// The formation.
+    pub formation: Formation,
+    /// The ground.
+    pub terrain: Terrain,
+    /// The sources: the kinematic model and engines.
+    pub sources: Vec<Source>,
+    /// Output folder: report.md and plots/.
+    pub out: PathBuf,
+}
+
+/// One case through one source.
+#[derive(Debug, Clone)]
+pub struct Run {
+    /// The case's name.
+    pub case: &'static str,
+    /// The source.
+    pub source: Source,
+    /// What it measured.
+    pub outcome: Outcome,
+}
+
+/// A finished reproduction.
+#[derive(Debug, Clone)]
+pub struct Reproduction {
+    /// Every run.
+    pub runs: Vec<Run>,
+    /// The claims, checked.
+    pub claims: Vec<ClaimCheck>,
+    /// The report written.
+    pub report: PathBuf,
+}
+
+/// Cycles a case runs on a source (the first left out of the averages): 3 on the
+/// inertial mode and rapier (small steps), 5 elsewhere.
+fn cycles(source: &Source) -> f64 {
+    match source {
+        Source::Engine(EngineConfig::Inertial(_) | EngineConfig::Rapier(_)) => 3.0,
+        _ => 5.0,
+    }
+}
+
+/// Runs `cases` through every source, in parallel.
+pub fn measure(
+    formation: &Formation,
+    terrain: &Terrain,
+    sources: &[Source],
+    cases: &[&'static Case],
+    progress: &dyn Progress,
+    cancel: &Cancel,
+) -> Result<Vec<Run>, StudyError> {
+    let mut jobs: Vec<(&'static str, Gait, &Source)> = Vec::new();
+    for c in cases {
+        let g = c.gait(formation)?;
+        for s in sources {
+            jobs.push((c.name, g.clone(), s));
+        }
+    }
+    progress.start("reproduce", jobs.len() as u64);
+    let results: Vec<Result<Option<Run>, StudyError>> = jobs
+        .par_iter()
+        .map(|(case, g, s)| {
+            if cancel.is_cancelled() {
+                return Ok(None);
+            }
+            let outcome = run(formation, g, terrain, s, &NoSlip, cycles(s), 1)
+                .context(|| format!("{case} with the {}", s.label()))?;
+            progress.advance(1);
+            Ok(Some(Run {
+                case,
+                source: (*s).clone(),
+                outcome,
+            }))
+        })
+        .collect();
+    progress.finish();
+    let runs: Vec<Run> = results
+        .into_iter()
+        .filter_map(Result::transpose)
+        .collect::<Result<_, _>>()?;
+    if cancel.is_cancelled() {
+        return Err(StudyError::Interrupted(format!(
+            "{} of {} runs finished, nothing written",
+            runs.len(),
+            jobs.len()
+        )));
+    }
+    Ok(runs)
+}
+
+/// The outcome of `case` for `source` among `runs`.
+pub fn lookup<'a>(runs: &'a [Run], case: &str, source: &Source) -> Option<&'a Outcome> {
+    runs.iter()
+        .find(|r| r.case == case && r.source == *source)
+        .map(|r| &r.outcome)
+}
+
+/// Runs every case through every source, checks the claims and writes `report.md` and
+/// the plots into `job.out`.
+pub fn reproduce(
+    job: &Reproduce,
+    progress: &dyn Progress,
+    cancel: &Cancel,
+) -> Result<Reproduction, StudyError> {
+    let start = std::time::Instant::now();
+    let (formation, sources) = (&job.formation, &job.sources);
+    let plots = job.out.join("plots");
+    let all: Vec<&'static Case> = cases::all().collect();
+    let runs = measure(formation, &job.terrain, sources, &all, progress, cancel)?;
+    let get = |name: &str, s: &Source| lookup(&runs, name, s);
+    let claims = claims::check(sources, &get);
+
+    let mut md = String::new();
+    let w = |md: &mut String, line: String| {
+        md.push_str(&line);
+        md.push('\n');
+    };
+    w(
+        &mut md,
+        "# wormesh reproduce: the WORMESH-II sidewinding paper\n".into(),
+    );
+    w(
+        &mut md,
+        format!(
+            "Formation: {} (CM spacing {:.0} mm). Sources: {}. Velocities in the gait frame (y along the \
+             active chains), mm/s; heading in degrees per cycle (counter-clockwise positive); chain ends: mean \
+             travel per cycle of the first ends (P1, P3, P5) and the last ends (P2, P4, P6). Engines: 5 cycles \
+             (quasi-static) or 3 (inertial, rapier), the first left out. Made by `wormesh reproduce`.\n",
+            formation.name,
+            formation.morphology.spacing() * 1e3,
+            sources.iter().map(|s| s.label()).collect::<Vec<_>>().join(", ")
+        ),
+    );
+    w(&mut md, "## Claims\n".into());
+    for c in &claims {
+        let held = if c.held { "held" } else { "not held" };
+        w(
+            &mut md,
+            format!("- **{}** {held}: {}: {}", c.id, c.source, c.text),
+        );
+    }
+    w(&mut md, String::new());
+    for c in CASES {
+        let g = c.gait(formation)?;
+        w(
+            &mut md,
+            format!("## {}\n\n{}. Paper: {}.\n", c.name, g.description, c.paper),
+        );
+        w(&mut md, "| source | v_x | v_y | speed | direction (deg) | heading (deg/cycle) | turning radius (mm) | first ends (mm/cycle) | last ends (mm/cycle) | slip |".into());
+        w(&mut md, "|---|---|---|---|---|---|---|---|---|---|".into());
+        for s in sources {
+            let Some(o) = get(c.name, s) else { continue };
+            w(
+                &mut md,
+                format!(
+                    "| {} | {:.3} | {:.3} | {:.3} | {:.1} | {:.4} | {} | {:.2} | {:.2} | {} |",
+                    s.label(),
+                    mm(o.v[0]),
+                    mm(o.v[1]),
+                    mm(o.speed()),
+                    o.direction_deg(),
+                    o.heading_per_cycle.to_degrees(),
+                    o.turning_radius
+                        .map(|r| format!("{:.0}", mm(r)))
+                        .unwrap_or_else(|| "straight".into()),
+                    mm(o.ends[0]),
+                    mm(o.ends[1]),
+                    o.slip
+                        .map(|v| format!("{v:.2}"))
+                        .unwrap_or_else(|| "-".into()),
+                ),
+            );
+        }
+        // The paths of the quasi-static engine if it ran, else of the last source.
+        let shown = sources
+            .iter()
+            .rev()
+            .find(|s| matches!(s, Source::Engine(EngineConfig::QuasiStatic(_))))
+            .or(sources.last());
+        if let Some((s, o)) = shown.and_then(|s| Some((s, get(c.name, s)?))) {
+            let stem = plots.join(format!("{}_paths", c.name));
+            let bodies = corner_bodies(formation);
+            let names: Vec<&str> = bodies.iter().map(String::as_str).collect();
+            let title = format!("{}: CM paths ({})", c.name, s.label());
+            plot::write(&stem, &plot::paths(&title, &o.trajectory, &names))?;
+            w(
+                &mut md,
+                format!("\n![{} paths](plots/{}_paths.png)\n", c.name, c.name),
+            );
+        }
+    }
+    // Chain poses (Figs. 9b, 9c) and joint and motor angles.
+    w(&mut md, "## Chain poses and joint angles\n".into());
+    let fig9a = CASES[0].gait(formation)?;
+    for (plane, file) in chain_pose_plots(formation, &fig9a, &plots)? {
+        w(
+            &mut md,
+            format!("![fig9a chain, {plane}](plots/{file}.png)\n"),
+        );
+    }
+    for c in [&CASES[0], &CASES[7]] {
+        let g = c.gait(formation)?;
+        let file = angle_plot(formation, &g, &plots)?;
+        w(
+            &mut md,
+            format!("![{} joint and motor angles](plots/{file}.png)\n", c.name),
+        );
+    }
+    w(
+        &mut md,
+        format!("Wall time {:.1} s.", start.elapsed().as_secs_f64()),
+    );
+    let report = job.out.join("report.md");
+    wormesh_export::write_file(&report, &md)?;
+    Ok(Reproduction {
+        runs,
+        claims,
+        report,
+    })
+}
+
+/// The corner CMs and the CM nearest the centre of `formation`, the bodies its path
+/// plots show.
+pub fn corner_bodies(formation: &Formation) -> Vec<String> {
+    let cells = formation.cells();
+    let (imax, jmax) = cells
+        .iter()
+        .fold((0, 0), |(i, j), c| (i.max(c.i), j.max(c.j)));
+    let (imin, jmin) = cells.iter().fold((usize::MAX, usize::MAX), |(i, j), c| {
+        (i.min(c.i), j.min(c.j))
+    });
+    let mut out: Vec<String> = [(imin, jmin), (imin, jmax), (imax, jmin), (imax, jmax)]
+        .iter()
+        .filter_map(|&(i, j)| cells.iter().find(|c| c.i == i && c.j == j))
+        .map(|c| c.name())
+        .collect();
+    out.push(cells[formation.centre_cell()].name());
+    out.dedup();
+    out
+}
+
+/// Poses of the chain through the centre CM over one cycle, XY and ZX planes (body frame).
+fn chain_pose_plots(
+    formation: &Formation,
+    gait: &Gait,
+    dir: &std::path::Path,
+) -> Result<Vec<(&'static str, String)>, StudyError> {
+    let model = BodyModel::build(formation, gait, 64, 20);
+    let centre = formation.centre_cell();
+    let chain = formation
+        .chains_along(gait.active)
+        .find(|c| c.cells.contains(&centre))
+        .map(|c| c.cells.clone())
+        .unwrap_or_default();
+    let label = chain
+        .iter()
+        .map(|&c| formation.cells()[c].name())
+        .collect::<Vec<_>>()
+        .join("-");
+    let mut sample = BodySample::default();
+    let mut out = Vec::new();
+    for (plane, file, axes) in [
+        ("XY plane", "fig9a_chain_xy", (0usize, 1usize)),
+        ("ZX plane", "fig9a_chain_zx", (0, 2)),
+    ] {
+        let mut series = Vec::new();
+        for k in 0..8 {
+            let t = gait.period() * k as f64 / 8.0;
+            model.eval(t, &mut sample);
+            let pts = chain
+                .iter()
+                .map(|&c| (sample.cms[c][axes.0] * 1e3, sample.cms[c][axes.1] * 1e3))
+                .collect();
+            series.push(Series {
+                name: format!("t = {:.2} s", t),
+                points: pts,
+                mark_start: true,
+            });
+        }
+        let plot = Plot::Lines(LinePlot {
+            title: format!(
+                "{}: chain {label} over one cycle, {plane} (body frame)",
+                gait.name
+            ),
+            x_label: "X_b (mm)".into(),
+            y_label: if axes.1 == 1 {
+                "Y_b (mm)".into()
+            } else {
+                "Z (mm)".into()
+            },
+            series,
+            equal_axes: axes.1 == 1,
+        });
+        plot::write(&dir.join(file), &plot)?;
+        out.push((plane, file.to_string()));
+    }
+    Ok(out)
+}
+
+/// Joint angles (Eq. 1) of the first chain's JMs and their motor angles over two cycles.
+fn angle_plot(
+    formation: &Formation,
+    gait: &Gait,
+    dir: &std::path::Path,
+) -> Result<String, StudyError> {
+    let chain = formation
+        .chains_along(gait.active)
+        .next()
+        .map(|c| c.jms.clone())
+        .unwrap_or_default();
+    let mut series = Vec::new();
+    for &k in &chain {
+        let jm = &formation.jms()[k];
+        let names = jm.joint_names();
+        let samples = 200;
+        let (mut pitch, mut yaw, mut m1, mut m2) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        for i in 0..=samples {
+            let t = 2.0 * gait.period() * i as f64 / samples as f64;
+            if let JointTargets::Active { pitch: p, yaw: y } = gait.targets(k, t) {
+                pitch.push((t, p.to_degrees()));
+                yaw.push((t, y.to_degrees()));
+            }
+            if let Some((a, b)) = gait.motor_targets(k, t) {
+                m1.push((t, a.to_degrees() / wormesh_core::gait::GEAR_RATIO));
+                m2.push((t, b.to_degrees() / wormesh_core::gait::GEAR_RATIO));
+            }
+        }
+        for (name, points) in [
+            (format!("{} pitch", names[0]), pitch),
+            (format!("{} yaw", names[2]), yaw),
+            (format!("{} phi1 / 4.8", jm.name), m1),
+            (format!("{} phi2 / 4.8", jm.name), m2),
+        ] {
+            series.push(Series {
+                name,
+                points,
+                mark_start: false,
+            });
+        }
+    }
+    let file = format!("{}_angles", gait.name);
+    let plot = Plot::Lines(LinePlot {
+        title: format!(
+            "{}: joint angles (per joint) and motor angles / 4.8 (per JM)",
+            gait.name
+        ),
+        x_label: "t (s)".into(),
+        y_label: "angle (deg)".into(),
+        series,
+        equal_axes: false,
+    });
+    plot::write(&dir.join(&file), &plot)?;
+    Ok(file)
+}

@@ -1,0 +1,149 @@
+//! One gait through one source of motion (the kinematic model or an engine), summarised
+//! the same way: what `reproduce`, `sweep` and `calibrate` compare.
+
+use crate::error::StudyError;
+use wormesh_core::analysis::summarize;
+use wormesh_core::kinematics::{predict, SideVelocityModel};
+use wormesh_core::trajectory::Trajectory;
+use wormesh_core::{Formation, Gait};
+use wormesh_sim::engine::rapier::Drive;
+use wormesh_sim::{EngineConfig, RunConfig, Simulation, Terrain};
+
+/// A source of motion.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Source {
+    /// The kinematic model (Eqs. 2-9) with its side-velocity model.
+    Kinematics,
+    /// One of the engines.
+    Engine(EngineConfig),
+}
+
+/// The names of the sources, as every command takes them.
+pub const SOURCE_NAMES: [&str; 5] = [
+    "kinematics",
+    "shape",
+    "shape-inertial",
+    "rapier",
+    "rapier-firmware",
+];
+
+impl Source {
+    /// The source of a name of [`SOURCE_NAMES`], with default settings.
+    pub fn parse(name: &str) -> Result<Self, StudyError> {
+        Ok(match name {
+            "kinematics" => Self::Kinematics,
+            "shape" => Self::Engine(EngineConfig::default()),
+            "shape-inertial" => Self::Engine(EngineConfig::inertial()),
+            "rapier" => Self::Engine(EngineConfig::rapier(Drive::Servo)),
+            "rapier-firmware" => Self::Engine(EngineConfig::rapier(Drive::Firmware)),
+            other => {
+                return Err(StudyError::Invalid(format!(
+                    "`--engine {other}` is unknown: allowed {}",
+                    SOURCE_NAMES.join(", ")
+                )))
+            }
+        })
+    }
+
+    /// Its name in [`SOURCE_NAMES`].
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Kinematics => "kinematics",
+            Self::Engine(EngineConfig::QuasiStatic(_)) => "shape",
+            Self::Engine(EngineConfig::Inertial(_)) => "shape-inertial",
+            Self::Engine(EngineConfig::Rapier(c)) => match c.drive {
+                Drive::Servo => "rapier",
+                Drive::Firmware => "rapier-firmware",
+            },
+        }
+    }
+
+    /// A label for reports.
+    pub fn label(&self) -> &'static str {
+        match self {
+            Self::Kinematics => "kinematic model",
+            Self::Engine(e) => e.label(),
+        }
+    }
+
+    /// The engine, None for the kinematic model.
+    pub fn engine(&self) -> Option<&EngineConfig> {
+        match self {
+            Self::Kinematics => None,
+            Self::Engine(e) => Some(e),
+        }
+    }
+}
+
+/// The summary of one run, SI.
+#[derive(Debug, Clone)]
+pub struct Outcome {
+    /// v_x, v_y in the gait frame, m/s.
+    pub v: [f64; 2],
+    /// Heading change per cycle, rad.
+    pub heading_per_cycle: f64,
+    /// Turning radius, m.
+    pub turning_radius: Option<f64>,
+    /// Mean per-cycle travel of the first and of the last chain ends, m.
+    pub ends: [f64; 2],
+    /// Contact slip relative to the body speed (engines only).
+    pub slip: Option<f64>,
+    /// Ground-frame trajectory of the centre of mass and the CMs.
+    pub trajectory: Trajectory,
+}
+
+impl Outcome {
+    /// Speed, m/s.
+    pub fn speed(&self) -> f64 {
+        self.v[0].hypot(self.v[1])
+    }
+
+    /// Direction of motion in the gait frame, degrees from +x.
+    pub fn direction_deg(&self) -> f64 {
+        (self.v[1] + 0.0).atan2(self.v[0] + 0.0).to_degrees()
+    }
+}
+
+/// Runs `gait` on `formation` over `terrain` through `source` for `cycles` cycles (the
+/// first `skip` left out of the averages when more remain); `model` gives the kinematic
+/// model's side velocities.
+pub fn run(
+    formation: &Formation,
+    gait: &Gait,
+    terrain: &Terrain,
+    source: &Source,
+    model: &dyn SideVelocityModel,
+    cycles: f64,
+    skip: usize,
+) -> Result<Outcome, StudyError> {
+    match source {
+        Source::Kinematics => {
+            let p = predict(formation, gait, model, cycles, 20);
+            Ok(Outcome {
+                v: [p.twist.v_x, p.twist.v_y],
+                heading_per_cycle: p.heading_per_cycle(),
+                turning_radius: p.turning_radius(),
+                ends: [p.sides.v_l.abs() * p.period, p.sides.v_r.abs() * p.period],
+                slip: None,
+                trajectory: p.trajectory,
+            })
+        }
+        Source::Engine(engine) => {
+            let run = RunConfig { cycles, dt: None };
+            let schedule = Box::new(gait.clone());
+            let mut sim = Simulation::new(formation, schedule, terrain, engine, run)?;
+            sim.run(|_| true)?;
+            let s = summarize(&sim.trajectory, gait.period(), skip)
+                .or_else(|| summarize(&sim.trajectory, gait.period(), 0))
+                .ok_or_else(|| StudyError::Invalid("less than one cycle simulated".into()))?;
+            Ok(Outcome {
+                v: [s.v_x, s.v_y],
+                heading_per_cycle: s.heading_per_cycle,
+                turning_radius: s.turning_radius,
+                ends: s.chain_end_travel(formation, gait.active),
+                slip: sim.stats.slip_ratio(),
+                trajectory: sim.trajectory,
+            })
+        }
+    }
+}

@@ -1,0 +1,82 @@
+//! The paper's claims C1-C5 (docs/model.md, "5. The paper's claims") on every source of
+//! motion, through the claim code `wormesh reproduce` reports with.
+
+use wormesh_core::Formation;
+use wormesh_study::cases::{self, Case};
+use wormesh_study::claims::{self, ClaimCheck};
+use wormesh_study::progress::{Cancel, Silent};
+use wormesh_study::reproduce::{lookup, measure};
+use wormesh_study::Source;
+
+/// Every claim C1-C5 checked for `name`'s source.
+fn checks(name: &str) -> Vec<ClaimCheck> {
+    let source = Source::parse(name).unwrap();
+    let formation = Formation::imc();
+    let terrain = wormesh_sim::TerrainSpec::default().build().unwrap();
+    let all: Vec<&'static Case> = cases::all().collect();
+    let sources = [source];
+    let runs = measure(
+        &formation,
+        &terrain,
+        &sources,
+        &all,
+        &Silent,
+        &Cancel::new(),
+    )
+    .unwrap();
+    claims::check(&sources, &|case, s| lookup(&runs, case, s))
+}
+
+fn assert_c1_to_c5_held(name: &str) {
+    let checks = checks(name);
+    for id in ["C1", "C2", "C3", "C4", "C5"] {
+        let c = checks
+            .iter()
+            .find(|c| c.id == id)
+            .unwrap_or_else(|| panic!("{name}: {id} not checked"));
+        assert!(c.held, "{name}: {id} not held: {}", c.text);
+    }
+}
+
+#[test]
+fn the_kinematic_model_holds_c1_to_c5() {
+    assert_c1_to_c5_held("kinematics");
+}
+
+#[test]
+fn the_quasi_static_engine_holds_c1_to_c5() {
+    assert_c1_to_c5_held("shape");
+}
+
+#[test]
+fn the_rapier_engine_holds_c1_to_c5() {
+    assert_c1_to_c5_held("rapier");
+}
+
+#[test]
+fn a_claim_that_fails_is_reported_not_held() {
+    // The pedal wave run as "fig9e": transverse motion is absent, so C2 cannot hold; the
+    // checks report it with the measured figures rather than passing silently.
+    let formation = Formation::imc();
+    let terrain = wormesh_sim::TerrainSpec::default().build().unwrap();
+    let pedal = &cases::CASES[3];
+    assert_eq!(pedal.name, "pedal");
+    let sources = [Source::Kinematics];
+    let runs = measure(
+        &formation,
+        &terrain,
+        &sources,
+        &[pedal],
+        &Silent,
+        &Cancel::new(),
+    )
+    .unwrap();
+    let as_fig9e = |case: &str, s: &Source| match case {
+        "fig9e" | "table2" => lookup(&runs, "pedal", s),
+        other => lookup(&runs, other, s),
+    };
+    let c = claims::check(&sources, &as_fig9e);
+    let c2 = c.iter().find(|c| c.id == "C2").unwrap();
+    assert!(!c2.held, "{}", c2.text);
+    assert!(c2.text.contains("fig9e"), "{}", c2.text);
+}
