@@ -9,8 +9,11 @@ use wormesh_study::{inputs, Source};
 #[derive(Debug, clap::Args)]
 pub struct GaitArgs {
     /// A preset name (see `wormesh presets`) or a gait TOML file.
-    #[arg(long, short = 'g')]
-    pub gait: String,
+    #[arg(long, short = 'g', required_unless_present = "name")]
+    pub gait: Option<String>,
+    /// The gait, as `--gait` (`wormesh gait show table4`).
+    #[arg(value_name = "GAIT", conflicts_with = "gait")]
+    pub name: Option<String>,
     /// A formation: `imc` (default), `wormesh2-prototype` or a TOML file.
     #[arg(long, short = 'f')]
     pub formation: Option<String>,
@@ -20,11 +23,26 @@ pub struct GaitArgs {
 }
 
 impl GaitArgs {
+    /// A gait given as `--gait`.
+    pub fn of(gait: &str, formation: Option<String>, set: Vec<String>) -> Self {
+        Self {
+            gait: Some(gait.to_string()),
+            name: None,
+            formation,
+            set,
+        }
+    }
+
+    /// The gait's preset name or file, as given.
+    pub fn gait(&self) -> &str {
+        self.gait.as_deref().or(self.name.as_deref()).unwrap_or("")
+    }
+
     /// The formation and the resolved gait.
     pub fn load(&self) -> Result<(Formation, Gait)> {
         Ok(inputs::formation_and_gait(
             self.formation.as_deref(),
-            &self.gait,
+            self.gait(),
             &self.set,
         )?)
     }
@@ -62,14 +80,7 @@ pub struct EngineArgs {
 impl EngineArgs {
     /// The source with the settings applied.
     pub fn source(&self) -> Result<Source> {
-        let name = match self.engine {
-            EngineName::Shape => "shape",
-            EngineName::ShapeInertial => "shape-inertial",
-            EngineName::Rapier => "rapier",
-            EngineName::RapierFirmware => "rapier-firmware",
-            EngineName::Kinematics => "kinematics",
-        };
-        let mut source = Source::parse(name)?;
+        let mut source = Source::parse(self.name())?;
         match &mut source {
             Source::Engine(EngineConfig::Rapier(c)) => {
                 c.substep = self.substep.unwrap_or(c.substep);
@@ -90,6 +101,26 @@ impl EngineArgs {
             Source::Kinematics => {
                 bail!("`--engine kinematics` is the kinematic model: run it with `wormesh predict`")
             }
+        }
+    }
+}
+
+/// The file name of a path without folder and extension (`examples/2x4.toml` -> `2x4`),
+/// the part of a default output folder's name it gives.
+pub fn stem(path: &str) -> &str {
+    let name = path.rsplit(['/', '\\']).next().unwrap_or(path);
+    name.split_once('.').map_or(name, |(s, _)| s)
+}
+
+impl EngineArgs {
+    /// The engine's name, as `--engine` takes it.
+    pub fn name(&self) -> &'static str {
+        match self.engine {
+            EngineName::Shape => "shape",
+            EngineName::ShapeInertial => "shape-inertial",
+            EngineName::Rapier => "rapier",
+            EngineName::RapierFirmware => "rapier-firmware",
+            EngineName::Kinematics => "kinematics",
         }
     }
 }

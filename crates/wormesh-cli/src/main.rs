@@ -4,6 +4,7 @@
 mod args;
 mod commands;
 mod progress;
+mod say;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -24,7 +25,7 @@ enum Command {
     #[command(subcommand)]
     Gait(commands::gait::GaitCommand),
     /// List the gait presets (the paper's gaits).
-    Presets,
+    Presets(commands::gait::PresetsArgs),
     /// Solve the mesh shape (closed loops) of a gait over one cycle.
     Shape(commands::shape::Args),
     /// Simulate a gait with ground contact (the shape-driven or the joint-level rapier engine).
@@ -49,7 +50,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Predict(args) => commands::predict::run(&args),
         Command::Gait(cmd) => commands::gait::run(&cmd),
-        Command::Presets => commands::gait::presets(),
+        Command::Presets(args) => commands::gait::presets(&args),
         Command::Shape(args) => commands::shape::run(&args),
         Command::Simulate(args) => commands::simulate::run(&args),
         Command::Reproduce(args) => commands::reproduce::run(&args),
@@ -60,9 +61,16 @@ fn main() -> ExitCode {
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
+        // The reader of standard output stopped early (`| head`): nothing is wrong.
+        Err(e) if e.is::<say::Closed>() => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");
-            ExitCode::FAILURE
+            // Stopped by Ctrl-C or SIGTERM, finished results kept: the shells' 128 + SIGINT.
+            let interrupted = matches!(
+                e.downcast_ref::<wormesh_study::StudyError>(),
+                Some(wormesh_study::StudyError::Interrupted(_))
+            );
+            ExitCode::from(if interrupted { 130 } else { 1 })
         }
     }
 }

@@ -5,7 +5,8 @@ use std::sync::{Mutex, OnceLock};
 use std::time::Instant;
 use wormesh_study::progress::{Cancel, Progress};
 
-/// The process's stop request, set by Ctrl-C (the handler is installed on first use).
+/// The process's stop request, set by Ctrl-C or SIGTERM (the handler is installed on
+/// first use).
 pub fn cancel() -> Cancel {
     static CANCEL: OnceLock<Cancel> = OnceLock::new();
     CANCEL

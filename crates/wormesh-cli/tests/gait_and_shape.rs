@@ -96,7 +96,7 @@ fn robot_dry_run_prints_the_gait_frames_and_the_real_bus_needs_the_feature() {
             "send-gait",
             "--gait",
             "table2",
-            "--version",
+            "--gait-version",
             "4",
             "--dry-run",
         ],

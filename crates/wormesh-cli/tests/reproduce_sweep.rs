@@ -231,8 +231,9 @@ fn ctrl_c_keeps_finished_sweep_rows_and_a_rerun_skips_them() {
         child.wait_with_output().unwrap()
     };
     let out = interrupted(2);
-    assert!(
-        !out.status.success(),
+    assert_eq!(
+        out.status.code(),
+        Some(130),
         "the sweep should have been interrupted"
     );
     assert!(String::from_utf8_lossy(&out.stderr).contains("interrupted"));
@@ -247,4 +248,138 @@ fn ctrl_c_keeps_finished_sweep_rows_and_a_rerun_skips_them() {
     let again = interrupted(rows + 1);
     let text = String::from_utf8_lossy(&again.stderr);
     assert!(text.contains(&format!("{rows} done before")), "{text}");
+}
+
+#[test]
+fn sweep_resume_reuses_rows_made_with_other_settings() {
+    // Regression: resume matched rows on the grid values only, so a rerun into the same
+    // folder with another gait, engine or cycles kept the old numbers.
+    let dir = scratch("sweep-settings");
+    let grid = [
+        "sweep",
+        "--param",
+        "beta=0.5pi..1.5pi:3",
+        "--engine",
+        "kinematics",
+    ];
+    let with = |extra: &[&'static str]| -> Vec<&'static str> {
+        let mut a = grid.to_vec();
+        a.extend_from_slice(extra);
+        a
+    };
+    let out = wormesh(&dir, &with(&["--gait", "fig9a", "--cycles", "2"]));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let before = std::fs::read_to_string(dir.join("out/sweep/sweep.csv")).unwrap();
+    for (extra, differs) in [
+        (&["--gait", "table3", "--cycles", "2"][..], "base_gait"),
+        (&["--gait", "fig9a", "--cycles", "3"][..], "cycles"),
+        (
+            &["--gait", "fig9a", "--cycles", "2", "--fixed", "sigma=1.5pi"][..],
+            "fixed",
+        ),
+    ] {
+        let err = failure(&dir, &with(extra));
+        assert!(
+            err.contains(differs) && err.contains("--force"),
+            "{extra:?}: {err}"
+        );
+        assert_eq!(
+            std::fs::read_to_string(dir.join("out/sweep/sweep.csv")).unwrap(),
+            before
+        );
+    }
+    // Forced: recomputed with the new settings (table3 is faster than fig9a).
+    let out = wormesh(
+        &dir,
+        &with(&["--gait", "table3", "--cycles", "2", "--force"]),
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stderr).contains("0 done before, 3 to run"));
+    let after = std::fs::read_to_string(dir.join("out/sweep/sweep.csv")).unwrap();
+    assert_ne!(after, before);
+    let record = std::fs::read_to_string(dir.join("out/sweep/run.json")).unwrap();
+    assert!(
+        record.contains("\"finished\"") && record.contains("table3"),
+        "{record}"
+    );
+}
+
+#[test]
+fn a_torn_last_sweep_row_is_dropped_and_garbage_is_an_error_naming_the_line() {
+    let dir = scratch("sweep-damage");
+    let args = [
+        "sweep",
+        "--param",
+        "beta=0.5pi..1.5pi:4",
+        "--engine",
+        "kinematics",
+    ];
+    assert!(wormesh(&dir, &args).status.success());
+    let path = dir.join("out/sweep/sweep.csv");
+    let full = std::fs::read_to_string(&path).unwrap();
+    // Cut inside the last row, as a kill during a write does.
+    std::fs::write(&path, &full[..full.len() - 9]).unwrap();
+    let out = wormesh(&dir, &args);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(
+        err.contains("torn last row (line 5)") && err.contains("3 done before, 1 to run"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read_to_string(&path).unwrap(), full);
+    // Garbage in the middle: an error naming the file and the line, nothing overwritten.
+    let mut lines: Vec<&str> = full.lines().collect();
+    lines[2] = "garbage";
+    std::fs::write(&path, lines.join("\n") + "\n").unwrap();
+    let err = failure(&dir, &args);
+    assert!(
+        err.contains("sweep.csv line 3") && err.contains("--force"),
+        "{err}"
+    );
+}
+
+#[test]
+fn sweep_grammar_and_bounds_are_checked_before_any_work() {
+    let dir = scratch("sweep-grammar");
+    let sweep = |extra: &[&str]| {
+        let mut a = vec!["sweep", "--engine", "kinematics"];
+        a.extend_from_slice(extra);
+        failure(&dir, &a)
+    };
+    // `0...2pi` once parsed as 0 to 0.2pi.
+    let err = sweep(&["--param", "beta=0...2pi:5"]);
+    assert!(err.contains("NAME=FROM..TO:STEPS"), "{err}");
+    let err = sweep(&["--param", "beta=0..pi:3", "--param", "beta=0..2pi:3"]);
+    assert!(err.contains("twice"), "{err}");
+    let err = sweep(&["--param", "beta=0..pi:3", "--fixed", "beta=0.5pi"]);
+    assert!(err.contains("both swept") && err.contains("beta"), "{err}");
+    let err = sweep(&["--param", "beta=0..pi:3", "--cycles", "0"]);
+    assert!(
+        err.contains("--cycles") && err.contains("(0, 10000]"),
+        "{err}"
+    );
+    // 4 x 10,000 steps once tried to allocate 1.76e18 bytes.
+    let err = sweep(&[
+        "--param",
+        "beta=0..pi:10000",
+        "--param",
+        "A_h=0..pi/30:10000",
+        "--param",
+        "A_v=0..pi/30:10000",
+        "--param",
+        "w=0.1..1:10000",
+    ]);
+    assert!(
+        err.contains("grid") && err.contains("at most 1000000 gaits"),
+        "{err}"
+    );
+    assert!(!dir.join("out/sweep").exists());
 }

@@ -65,7 +65,8 @@ fn rapier_engine_writes_the_same_outputs_and_its_joint_figures() {
     );
     assert!(num(&v, "joint_tracking_rms_deg") < 0.5, "{v}");
     assert!(num(&v, "loop_gap_max_mm") < 1.0, "{v}");
-    let out = dir.join("out/simulate/fig9a");
+    // Its own default folder beside the shape engine's.
+    let out = dir.join("out/simulate/fig9a-rapier");
     assert_png_plot(&out.join("paths.png"));
     let csv = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
     // 1/60 s steps: 240 per 4 s cycle.
@@ -213,15 +214,36 @@ fn an_unstable_run_stops_with_a_message_and_keeps_its_trajectory() {
         "{err}"
     );
     assert!(!err.contains("NaN") && !err.contains("panicked"), "{err}");
+    // The trajectory up to the failure: the header and the samples before it, each whole
+    // and finite.
     let csv = std::fs::read_to_string(dir.join("o/trajectory.csv")).unwrap();
-    assert!(csv.lines().count() >= 1);
+    let rows: Vec<&str> = csv.lines().skip(1).collect();
+    assert!(
+        !rows.is_empty() && err.contains(&format!("({} samples)", rows.len())),
+        "{err}\n{csv}"
+    );
+    let cols = csv.lines().next().unwrap().split(',').count();
+    for row in rows {
+        let values: Vec<f64> = row.split(',').map(|v| v.parse().unwrap()).collect();
+        assert!(
+            values.len() == cols && values.iter().all(|v| v.is_finite()),
+            "{row}"
+        );
+    }
+    // The folder says the run failed, and holds no summary of an earlier run.
+    let record = std::fs::read_to_string(dir.join("o/run.json")).unwrap();
+    assert!(
+        record.contains("\"failed\"") && record.contains("unstable"),
+        "{record}"
+    );
+    assert!(!dir.join("o/summary.json").exists());
 }
 
 #[cfg(unix)]
-#[test]
-fn ctrl_c_keeps_the_finished_rows() {
+/// Stops a long inertial run with `signal` after 2.5 s and checks what it kept.
+fn a_signal_keeps_the_finished_rows(signal: &str) {
     use std::process::{Command, Stdio};
-    let dir = scratch("sim-ctrlc");
+    let dir = scratch(&format!("sim-signal{signal}"));
     let child = Command::new(env!("CARGO_BIN_EXE_wormesh"))
         .args([
             "simulate",
@@ -230,7 +252,7 @@ fn ctrl_c_keeps_the_finished_rows() {
             "--engine",
             "shape-inertial",
             "--cycles",
-            "2000",
+            "1000",
             "--out",
             "o",
         ])
@@ -241,17 +263,33 @@ fn ctrl_c_keeps_the_finished_rows() {
         .unwrap();
     std::thread::sleep(std::time::Duration::from_millis(2500));
     let status = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
+        .args([signal, &child.id().to_string()])
         .status()
         .unwrap();
     assert!(status.success());
     let out = child.wait_with_output().unwrap();
-    assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
+    // The shells' code for a run stopped by SIGINT, finished results kept.
+    assert_eq!(out.status.code(), Some(130), "{err}");
     assert!(err.contains("interrupted"), "{err}");
+    let record = std::fs::read_to_string(dir.join("o/run.json")).unwrap();
+    assert!(record.contains("\"interrupted\""), "{record}");
     let csv = std::fs::read_to_string(dir.join("o/trajectory.csv")).unwrap();
     assert!(csv.lines().count() > 100, "{} lines", csv.lines().count());
     // Every written row is complete.
     let cols = csv.lines().next().unwrap().split(',').count();
     assert!(csv.lines().all(|l| l.split(',').count() == cols));
+}
+
+#[cfg(unix)]
+#[test]
+fn ctrl_c_keeps_the_finished_rows() {
+    a_signal_keeps_the_finished_rows("-INT");
+}
+
+#[cfg(unix)]
+#[test]
+fn sigterm_is_handled_like_ctrl_c() {
+    // Regression: SIGTERM (a batch system's stop) killed the run without a summary.
+    a_signal_keeps_the_finished_rows("-TERM");
 }

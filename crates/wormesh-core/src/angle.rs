@@ -7,7 +7,8 @@ use std::f64::consts::PI;
 
 /// Parses an angle expression (see the module doc) into radians.
 ///
-/// `field` names the spec field for the error message.
+/// The numbers are decimal literals (`0.5`, `1e-3`); `inf`, `nan`, a bare `*pi` and an
+/// empty factor are errors. `field` names the spec field for the error message.
 pub fn parse_angle(field: &str, text: &str) -> Result<f64, SpecError> {
     let expected = "an angle such as 0.5pi, pi/60, 3*pi/4, 30deg or a number in radians";
     let bad = || SpecError::invalid(field, text, expected);
@@ -43,32 +44,51 @@ pub fn parse_angle(field: &str, text: &str) -> Result<f64, SpecError> {
         }
         None => value,
     };
+    let value = value * unit;
     if !value.is_finite() {
         return Err(SpecError::out_of_range(field, text, "a finite angle"));
     }
-    Ok(value * unit)
+    Ok(value)
 }
 
-/// Parses `[-]k`, `[-]kpi`, `[-]k*pi`, `[-]pi`.
+/// Parses `[-]k`, `[-]kpi`, `[-]k*pi`, `[-]pi`, with k a decimal literal.
 fn product(s: &str) -> Option<f64> {
     let (sign, s) = match s.strip_prefix('-') {
         Some(r) => (-1.0, r),
         None => (1.0, s.strip_prefix('+').unwrap_or(s)),
     };
     let value = if let Some(k) = s.strip_suffix("pi") {
-        let k = k.strip_suffix('*').unwrap_or(k);
-        if k.is_empty() {
-            PI
-        } else {
-            k.parse::<f64>().ok()? * PI
+        match k.strip_suffix('*') {
+            // `*pi` needs a factor.
+            Some(k) => decimal(k)? * PI,
+            None if k.is_empty() => PI,
+            None => decimal(k)? * PI,
         }
     } else {
-        if s.is_empty() || s.contains("pi") {
-            return None;
-        }
-        s.parse::<f64>().ok()?
+        decimal(s)?
     };
     Some(sign * value)
+}
+
+/// A finite decimal literal without sign: `12`, `0.5`, `.5`, `5.`, `1e-3`, `2.5E+2`.
+/// Not `inf`, `nan`, `infinity`, hex or an empty string.
+fn decimal(s: &str) -> Option<f64> {
+    let (mantissa, exponent) = match s.find(['e', 'E']) {
+        Some(i) => (&s[..i], Some(&s[i + 1..])),
+        None => (s, None),
+    };
+    let digits = mantissa.chars().filter(char::is_ascii_digit).count();
+    let dots = mantissa.chars().filter(|&c| c == '.').count();
+    if digits == 0 || dots > 1 || digits + dots != mantissa.len() {
+        return None;
+    }
+    if let Some(e) = exponent {
+        let e = e.strip_prefix(['+', '-']).unwrap_or(e);
+        if e.is_empty() || !e.chars().all(|c| c.is_ascii_digit()) {
+            return None;
+        }
+    }
+    s.parse::<f64>().ok().filter(|v| v.is_finite())
 }
 
 /// Writes an angle as a multiple or fraction of pi when it is one (`0.24pi`, `pi/60`,
@@ -115,10 +135,39 @@ mod tests {
 
     #[test]
     fn rejects_garbage_naming_field_and_value() {
-        for text in ["", "pie", "1/0", "nan", "inf", "pi/", "abc"] {
+        for text in [
+            "", "pie", "1/0", "nan", "inf", "pi/", "abc", "deg", "--1", "1e400",
+        ] {
             let err = parse_angle("sigma", text).unwrap_err().to_string();
             assert!(err.contains("sigma"), "{err}");
         }
+    }
+
+    #[test]
+    fn pi_over_inf_and_a_bare_star_pi_are_errors_naming_the_field() {
+        // Today `pi/inf` parsed as 0 and `*pi` as pi.
+        for (field, text) in [
+            ("sigma", "pi/inf"),
+            ("sigma", "pi/infinity"),
+            ("beta", "*pi"),
+            ("beta", "-*pi"),
+            ("beta", "nan*pi"),
+            ("beta", "inf pi"),
+            ("A_h", "1/nan"),
+            ("A_h", "0x10"),
+            ("A_h", "1e"),
+            ("A_h", "1.2.3"),
+        ] {
+            let err = parse_angle(field, text).unwrap_err().to_string();
+            assert!(
+                err.contains(&format!("`{field}`")) && err.contains(text),
+                "{text}: {err}"
+            );
+        }
+        // Decimal literals with exponents still parse.
+        assert_eq!(parse_angle("w", "1e-3").unwrap(), 1e-3);
+        assert!((parse_angle("w", "2.5E+1*pi").unwrap() - 25.0 * PI).abs() < 1e-12);
+        assert!((parse_angle("w", ".5pi").unwrap() - 0.5 * PI).abs() < 1e-15);
     }
 
     #[test]

@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use wormesh_core::kinematics::Prediction;
 use wormesh_core::{Formation, Gait};
+use wormesh_sim::EngineConfig;
 
 /// Where a result came from.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -37,6 +38,195 @@ impl Provenance {
     pub fn of_this_process() -> Self {
         Self::new(std::env::args().collect())
     }
+}
+
+/// A gait as it was run: every resolved value, SI (rad, rad/s), amplitudes per
+/// universal joint.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GaitRecord {
+    /// Its name.
+    pub name: String,
+    /// Its description.
+    pub description: String,
+    /// The active chains, `x` or `y`.
+    pub active: String,
+    /// The basis its amplitudes were written in (`joint` or `module`).
+    pub basis: String,
+    /// The mechanism mapping (`linear` or `ideal`).
+    pub mechanism: String,
+    /// Temporal frequency w, rad/s.
+    pub w_rad_s: f64,
+    /// Phase shift beta, rad.
+    pub beta_rad: f64,
+    /// Phase difference sigma, rad.
+    pub sigma_rad: f64,
+    /// Every active JM's wave.
+    pub jms: Vec<JmWaveRecord>,
+}
+
+/// One active JM's wave (Eq. 1), per universal joint.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct JmWaveRecord {
+    /// The JM (`Mjy1`).
+    pub jm: String,
+    /// Pitch amplitude, rad.
+    pub a_v_rad: f64,
+    /// Yaw amplitude, rad.
+    pub a_h_rad: f64,
+    /// Phase beta (i - 1), rad.
+    pub phase_rad: f64,
+}
+
+impl GaitRecord {
+    /// The record of `gait` on `formation`.
+    pub fn of(formation: &Formation, gait: &Gait) -> Self {
+        Self {
+            name: gait.name.clone(),
+            description: gait.description.clone(),
+            active: format!("{:?}", gait.active).to_lowercase(),
+            basis: gait.basis.name().to_string(),
+            mechanism: gait.mechanism.name().to_string(),
+            w_rad_s: gait.w,
+            beta_rad: gait.beta,
+            sigma_rad: gait.sigma,
+            jms: formation
+                .jms()
+                .iter()
+                .enumerate()
+                .filter_map(|(k, m)| {
+                    let w = gait.wave(k)?;
+                    Some(JmWaveRecord {
+                        jm: m.name.clone(),
+                        a_v_rad: w.a_v,
+                        a_h_rad: w.a_h,
+                        phase_rad: w.phase,
+                    })
+                })
+                .collect(),
+        }
+    }
+}
+
+/// A formation as it was run: its CMs and morphology, SI.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FormationRecord {
+    /// Its name.
+    pub name: String,
+    /// The CMs' grid places `[i, j]`.
+    pub cells: Vec<[usize; 2]>,
+    /// CM edge length, m.
+    pub cm_size_m: f64,
+    /// CM mass, kg.
+    pub cm_mass_kg: f64,
+    /// JM length between the CM faces, m.
+    pub jm_length_m: f64,
+    /// JM height, m.
+    pub jm_height_m: f64,
+    /// JM mass, kg.
+    pub jm_mass_kg: f64,
+    /// Pitch, yaw and roll ranges of one joint, rad.
+    pub limits_rad: [f64; 3],
+    /// Passive roll spring and the inactive JMs' soft yaw hold, N m/rad.
+    pub stiffness_nm_per_rad: [f64; 2],
+}
+
+impl FormationRecord {
+    /// The record of `formation`.
+    pub fn of(formation: &Formation) -> Self {
+        let m = &formation.morphology;
+        Self {
+            name: formation.name.clone(),
+            cells: formation.cells().iter().map(|c| [c.i, c.j]).collect(),
+            cm_size_m: m.cm_size,
+            cm_mass_kg: m.cm_mass,
+            jm_length_m: m.jm_length,
+            jm_height_m: m.jm_height,
+            jm_mass_kg: m.jm_mass,
+            limits_rad: [m.pitch_limit, m.yaw_limit, m.roll_limit],
+            stiffness_nm_per_rad: [m.roll_stiffness, m.yaw_hold_stiffness],
+        }
+    }
+}
+
+/// A terrain as it was run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TerrainRecord {
+    /// Its name (geometry and friction).
+    pub name: String,
+    /// The contact model.
+    pub contact: String,
+    /// Slip-velocity scale of regularised friction (inertial mode), m/s.
+    pub slip_scale_m_s: f64,
+}
+
+impl TerrainRecord {
+    /// The record of `terrain`.
+    pub fn of(terrain: &wormesh_sim::Terrain) -> Self {
+        Self {
+            name: terrain.name(),
+            contact: terrain.contact().name(),
+            slip_scale_m_s: terrain.slip_scale(),
+        }
+    }
+}
+
+/// The resolved inputs of a run: gait, formation and (for the engines) terrain.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Inputs {
+    /// The gait.
+    pub gait: GaitRecord,
+    /// The formation.
+    pub formation: FormationRecord,
+    /// The terrain (None for the kinematic model).
+    pub terrain: Option<TerrainRecord>,
+}
+
+impl Inputs {
+    /// The inputs of `gait` on `formation` over `terrain`.
+    pub fn of(formation: &Formation, gait: &Gait, terrain: Option<&wormesh_sim::Terrain>) -> Self {
+        Self {
+            gait: GaitRecord::of(formation, gait),
+            formation: FormationRecord::of(formation),
+            terrain: terrain.map(TerrainRecord::of),
+        }
+    }
+}
+
+/// The settings of an engine, SI (time step, solver, drive), for the record.
+pub fn engine_settings(engine: &EngineConfig, dt: Option<f64>) -> BTreeMap<String, f64> {
+    let mut s = BTreeMap::new();
+    if let Some(dt) = dt {
+        s.insert("dt_s".to_string(), dt);
+    }
+    let mut put = |k: &str, v: f64| {
+        s.insert(k.to_string(), v);
+    };
+    match engine {
+        EngineConfig::QuasiStatic(c) => {
+            put("shape_samples", c.shape.shape_samples as f64);
+            put("harmonics", c.shape.harmonics as f64);
+            put("eps_min_m_s", c.eps_min);
+        }
+        EngineConfig::Inertial(c) => {
+            put("shape_samples", c.shape_samples as f64);
+            put("harmonics", c.harmonics as f64);
+        }
+        EngineConfig::Rapier(c) => {
+            put("substep_s", c.substep);
+            put("iterations", c.iterations as f64);
+            put("servo_stiffness_nm_per_rad", c.servo_stiffness);
+            put("servo_damping_nms_per_rad", c.servo_damping);
+            put("passive_damping_nms_per_rad", c.passive_damping);
+            put("ramp_cycles", c.ramp_cycles);
+            put(
+                "firmware_drive",
+                f64::from(u8::from(
+                    c.drive == wormesh_sim::engine::rapier::Drive::Firmware,
+                )),
+            );
+        }
+    }
+    s
 }
 
 /// The motion of a gait in the gait frame (y along the active chains), the keys shared
@@ -133,6 +323,8 @@ pub struct PredictionSummary {
     pub c_mm: f64,
     /// The trajectory file.
     pub trajectory_csv: String,
+    /// The resolved gait and formation.
+    pub inputs: Inputs,
     /// What made it.
     pub provenance: Provenance,
 }
@@ -168,6 +360,7 @@ impl PredictionSummary {
             b_mm: mm(p.geometry.b),
             c_mm: mm(p.geometry.c),
             trajectory_csv: csv.to_string(),
+            inputs: Inputs::of(formation, gait, None),
             provenance,
         }
     }
@@ -229,6 +422,8 @@ pub struct SimulationSummary {
     pub interrupted: bool,
     /// The trajectory file.
     pub trajectory_csv: String,
+    /// The resolved gait, formation and terrain.
+    pub inputs: Inputs,
     /// What made it.
     pub provenance: Provenance,
 }

@@ -46,17 +46,20 @@ pub fn gait_table(formation: &Formation, gait: &Gait) -> String {
     ));
     let shown = |a: f64| format_pi(gait.basis.from_joint(a));
     let mut lossy = 0.0f64;
+    let mut no_motor_level: Vec<String> = Vec::new();
     for chain in formation.chains_along(gait.active) {
         let label = chain.label(formation.cells());
         for (n, &k) in chain.jms.iter().enumerate() {
             let jm = &formation.jms()[k];
             let Some(w) = gait.wave(k) else { continue };
             let motor = gait.motor_wave(k);
-            let delta = gait.delta(k).or(motor.map(|m| m.delta));
+            let delta = gait
+                .delta(k)
+                .or(motor.as_ref().ok().copied().flatten().map(|m| m.delta));
             let (m_amp, m_delta, m_psi, ideal) = match motor {
-                Some(m) => {
+                Ok(Some(m)) => {
                     let (v, h) = Mechanism::Ideal
-                        .joint_from_motor(m.a_m / wormesh_core::gait::GEAR_RATIO, m.delta);
+                        .joint_from_motor(m.a_m / wormesh_core::gait::GEAR_RATIO, m.delta.abs());
                     // The ideal differential's amplitudes are per JM; compare per JM.
                     lossy = lossy
                         .max((v - 2.0 * w.a_v).abs())
@@ -68,7 +71,14 @@ pub fn gait_table(formation: &Formation, gait: &Gait) -> String {
                         Some((v, h)),
                     )
                 }
-                None => ("-".into(), "-".into(), "-".into(), None),
+                Ok(None) => ("-".into(), "-".into(), "-".into(), None),
+                Err(e) => {
+                    let reason = e.to_string();
+                    if !no_motor_level.contains(&reason) {
+                        no_motor_level.push(reason);
+                    }
+                    ("n/a".into(), "n/a".into(), "n/a".into(), None)
+                }
             };
             line(format!(
                 "{:<12} {:<6} | {:>8} {:>7} {:>7} {:>8} | {:>11} {:>10} | {:>8} {:>7} {:>7} | {:>9} {:>9}",
@@ -96,6 +106,9 @@ pub fn gait_table(formation: &Formation, gait: &Gait) -> String {
         .collect::<Vec<_>>()
         .join(", ");
     line(String::new());
+    for reason in &no_motor_level {
+        line(format!("no motor level (n/a): {reason}"));
+    }
     line(format!(
         "inactive JMs (pitch held at 0, yaw held softly): {names}"
     ));
@@ -124,4 +137,50 @@ fn format_pi_or_deg(basis: Basis, per_jm: f64) -> String {
     } else {
         s
     }
+}
+
+/// `gait` in one line with every resolved value (what a run's banner prints): the active
+/// chains, w, beta, sigma, and the amplitudes per universal joint of each position along
+/// the chains (`JM 1/2`) where they differ.
+pub fn gait_line(formation: &Formation, gait: &Gait) -> String {
+    let mut positions: Vec<(usize, String, String)> = Vec::new();
+    for (k, jm) in formation.jms().iter().enumerate() {
+        if let Some(w) = gait.wave(k) {
+            let (v, h) = (format_pi(w.a_v), format_pi(w.a_h));
+            if !positions
+                .iter()
+                .any(|p| p.0 == jm.position && p.1 == v && p.2 == h)
+            {
+                positions.push((jm.position, v, h));
+            }
+        }
+    }
+    positions.sort();
+    positions.dedup();
+    let uniform = positions
+        .iter()
+        .all(|p| p.1 == positions[0].1 && p.2 == positions[0].2);
+    let amplitudes = if positions.is_empty() {
+        "no active JM".to_string()
+    } else if uniform {
+        format!("A_v {}, A_h {}", positions[0].1, positions[0].2)
+    } else {
+        let join = |f: &dyn Fn(&(usize, String, String)) -> String| {
+            positions.iter().map(f).collect::<Vec<_>>().join("/")
+        };
+        format!(
+            "A_v {}, A_h {} (JM {})",
+            join(&|p| p.1.clone()),
+            join(&|p| p.2.clone()),
+            join(&|p| p.0.to_string())
+        )
+    };
+    format!(
+        "{:?}-chains, w = {} rad/s, beta = {}, sigma = {}, per joint {amplitudes}, {} mechanism",
+        gait.active,
+        format_pi(gait.w),
+        format_pi(gait.beta),
+        format_pi(gait.sigma),
+        gait.mechanism.name()
+    )
 }

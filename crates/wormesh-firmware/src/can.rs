@@ -528,16 +528,18 @@ mod tests {
         #[test]
         fn beacon_and_telemetry_round_trip(seq: u16, phase in 0.0f32..6.2, phi in -30.0f32..30.0, duty in -1.0f32..1.0) {
             let b = Message::decode(&Message::beacon(seq, phase).encode().unwrap()).unwrap();
-            if let Message::Beacon { seq: s, turns } = b {
-                prop_assert_eq!(s, seq);
-                prop_assert!(crate::wave::wrap_diff(Message::beacon_phase(turns) - phase).abs() < 1e-5);
-            }
+            let Message::Beacon { seq: s, turns } = b else {
+                return Err(TestCaseError::fail("a beacon decoded as another message"));
+            };
+            prop_assert_eq!(s, seq);
+            prop_assert!(crate::wave::wrap_diff(Message::beacon_phase(turns) - phase).abs() < 1e-5);
             let t = Message::Telemetry { jm: 3, node: 1, phi: [phi, -phi], duty: [duty, -duty] };
             let back = Message::decode(&t.encode().unwrap()).unwrap();
-            if let Message::Telemetry { phi: p, duty: u, .. } = back {
-                // Half a milliradian of resolution, plus f32 rounding of the values.
-                prop_assert!((p[0] - phi).abs() <= 5e-4 + 1e-6 * phi.abs() && (u[1] + duty).abs() <= 4e-3);
-            }
+            let Message::Telemetry { phi: p, duty: u, .. } = back else {
+                return Err(TestCaseError::fail("telemetry decoded as another message"));
+            };
+            // Half a milliradian of resolution, plus f32 rounding of the values.
+            prop_assert!((p[0] - phi).abs() <= 5e-4 + 1e-6 * phi.abs() && (u[1] + duty).abs() <= 4e-3);
         }
     }
 

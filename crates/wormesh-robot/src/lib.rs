@@ -26,7 +26,9 @@ mod frames;
 mod socket;
 mod transport;
 
-pub use frames::{encode, gait_frames, gait_messages, RobotError};
+pub use frames::{
+    encode, gait_frames, gait_messages, RobotError, PROTOCOL_MAX, PROTOCOL_RESOLUTION,
+};
 #[cfg(feature = "socketcan")]
 pub use socket::SocketCan;
 pub use transport::{candump, Loopback, Transport};

@@ -41,6 +41,9 @@ impl SimError {
     }
 }
 
+/// Most time steps per wave cycle.
+pub const MAX_STEPS_PER_CYCLE: f64 = 1e6;
+
 /// How long a run is and its time step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RunConfig {
@@ -209,12 +212,14 @@ impl<'a> Simulation<'a> {
             });
         }
         let dt = run.dt.unwrap_or_else(|| engine.default_dt(period));
-        if !(dt.is_finite() && dt > 0.0 && dt <= period / 8.0) {
+        // At most a million steps a cycle (the quasi-static default takes 200).
+        let smallest = period / MAX_STEPS_PER_CYCLE;
+        if !(dt.is_finite() && dt >= smallest && dt <= period / 8.0) {
             return Err(SimError::Config {
                 field: "dt".into(),
                 value: format!("{dt} s"),
                 allowed: format!(
-                    "a time step in (0, {:.4}] s (an eighth of the period)",
+                    "a time step in [{smallest:.3e}, {:.4}] s (a millionth to an eighth of the period)",
                     period / 8.0
                 ),
             });

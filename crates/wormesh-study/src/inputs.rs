@@ -15,12 +15,20 @@ fn read(path: &str) -> Result<String, StudyError> {
 }
 
 /// The gait spec of a preset name or a gait TOML file, with `preset` inheritance and the
-/// `NAME=VALUE` overrides `sets` applied in order.
+/// `NAME=VALUE` overrides `sets` applied in order. A gait changed by overrides is named
+/// after them (`table4 (sigma=1.5pi)`) unless they set its `name`: its results never pass
+/// for the preset's.
 pub fn gait_spec(gait: &str, sets: &[String]) -> Result<GaitSpec, StudyError> {
     let mut spec = if let Some(text) = presets::text(gait) {
         GaitSpec::from_toml(text)?
     } else if Path::new(gait).is_file() {
-        GaitSpec::from_toml(&read(gait)?).context(|| format!("gait file {gait}"))?
+        let mut spec = GaitSpec::from_toml(&read(gait)?).context(|| format!("gait file {gait}"))?;
+        // A file that does not name its gait names it (not the preset it starts from).
+        if spec.name.is_none() {
+            let file = Path::new(gait).file_stem().and_then(|s| s.to_str());
+            spec.name = file.map(String::from);
+        }
+        spec
     } else {
         return Err(StudyError::Invalid(format!(
             "`--gait {gait}` is neither a preset ({}) nor a gait file that exists",
@@ -30,6 +38,11 @@ pub fn gait_spec(gait: &str, sets: &[String]) -> Result<GaitSpec, StudyError> {
     spec = inherit(&spec)?;
     for s in sets {
         spec.set(s)?;
+    }
+    let named = sets.iter().any(|s| s.trim_start().starts_with("name="));
+    if !sets.is_empty() && !named {
+        let base = spec.name.clone().unwrap_or_else(|| "custom".into());
+        spec.name = Some(format!("{base} ({})", sets.join(", ")));
     }
     Ok(spec)
 }
@@ -41,6 +54,9 @@ pub fn formation(name: Option<&str>) -> Result<Formation, StudyError> {
         None => Ok(Formation::imc()),
         Some(name) if Formation::is_preset(name) && !Path::new(name).is_file() => {
             Ok(Formation::preset(name)?)
+        }
+        Some(name) if !Path::new(name).is_file() => {
+            Err(Formation::neither_preset_nor_file(name).into())
         }
         Some(path) => {
             Formation::from_toml(&read(path)?).context(|| format!("formation file {path}"))

@@ -3,10 +3,10 @@
 //! measured, so that the command line only prints.
 
 use crate::error::StudyError;
+use crate::outputs::{safe_name, Rerun, RunFolder, Status};
 use crate::progress::{Cancel, Progress};
 use crate::reproduce::corner_bodies;
 use crate::source::Source;
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use wormesh_core::analysis::{summarize, MotionSummary};
 use wormesh_core::gait::JointTargets;
@@ -14,7 +14,8 @@ use wormesh_core::kinematics::{predict as kinematic_prediction, Prediction, Side
 use wormesh_core::shape::ShapeSolver;
 use wormesh_core::{Formation, Gait};
 use wormesh_export::summary::{
-    write_json, Motion, PredictionSummary, Provenance, ShapeSummary, SimulationSummary,
+    engine_settings, write_json, Inputs, Motion, PredictionSummary, Provenance, ShapeSummary,
+    SimulationSummary,
 };
 use wormesh_export::trajectory::{write_trajectory, TrajectoryWriter};
 use wormesh_export::{mm, plot, write_file};
@@ -33,14 +34,47 @@ pub struct Simulate {
     pub engine: EngineConfig,
     /// Wave cycles.
     pub cycles: f64,
-    /// Cycles left out of the averages at the start.
-    pub skip_cycles: usize,
+    /// Cycles left out of the averages at the start (None: one when there are two or
+    /// more, else none).
+    pub skip_cycles: Option<usize>,
     /// Time step, s (None: the engine's default).
     pub dt: Option<f64>,
     /// Output folder.
     pub out: PathBuf,
+    /// Replace a folder that holds another run's results.
+    pub force: bool,
     /// What asked for it.
     pub provenance: Provenance,
+}
+
+/// Most trajectory samples a run writes (about 2 GB of CSV for the 3x3 mesh).
+pub const MAX_SAMPLES: f64 = 1e7;
+
+/// The default output folder of `command` for a gait (and what else sets the run apart:
+/// a non-default engine, formation or terrain), e.g. `out/simulate/table3-rapier`.
+pub fn default_folder(command: &str, parts: &[&str]) -> PathBuf {
+    let name = parts
+        .iter()
+        .filter(|p| !p.is_empty())
+        .copied()
+        .collect::<Vec<_>>()
+        .join("-");
+    Path::new("out").join(command).join(safe_name(&name))
+}
+
+/// The settings of a run of `gait` on `formation` over `terrain` with `engine`.
+fn run_settings(
+    formation: &Formation,
+    gait: &Gait,
+    terrain: Option<&Terrain>,
+    engine: serde_json::Value,
+    run: serde_json::Value,
+) -> serde_json::Value {
+    serde_json::json!({
+        "inputs": Inputs::of(formation, gait, terrain),
+        "engine": engine,
+        "run": run,
+    })
 }
 
 /// A finished (or interrupted) simulation.
@@ -72,19 +106,85 @@ pub fn simulate(
 ) -> Result<Simulated, StudyError> {
     let wall = std::time::Instant::now();
     let (formation, gait) = (&job.formation, &job.gait);
+    let skip = match job.skip_cycles {
+        Some(k) if k as f64 >= job.cycles => {
+            return Err(StudyError::out_of_range(
+                "--skip-cycles",
+                k,
+                &format!("fewer than --cycles ({})", job.cycles),
+            ))
+        }
+        Some(k) => k,
+        None => usize::from(job.cycles >= 2.0),
+    };
     let run = RunConfig {
         cycles: job.cycles,
         dt: job.dt,
     };
-    let mut sim = Simulation::new(
+    let sim = Simulation::new(
         formation,
         Box::new(gait.clone()),
         &job.terrain,
         &job.engine,
         run,
     )?;
+    if sim.total_steps() as f64 > MAX_SAMPLES {
+        return Err(StudyError::out_of_range(
+            "--cycles / --dt",
+            format!(
+                "{} steps ({} cycles of {} steps)",
+                sim.total_steps(),
+                job.cycles,
+                (gait.period() / sim.dt()).round()
+            ),
+            &format!("at most {MAX_SAMPLES:e} trajectory samples (about 2 GB of CSV)"),
+        ));
+    }
+    let source = Source::Engine(job.engine.clone());
+    let engine = serde_json::json!({
+        "name": source.name(),
+        "settings": engine_settings(&job.engine, Some(sim.dt())),
+    });
+    let mut folder = RunFolder::claim(
+        &job.out,
+        "simulate",
+        run_settings(
+            formation,
+            gait,
+            Some(&job.terrain),
+            engine,
+            serde_json::json!({"cycles": job.cycles, "skip_cycles": skip}),
+        ),
+        job.provenance.clone(),
+        Rerun::Replace,
+        job.force,
+    )?;
+    // Files of an earlier run without a record would otherwise stay beside a failed one.
+    folder.clear(&["summary.json", "paths.png", "paths.svg"]);
+    let result = run_simulation(job, &mut folder, sim, skip, wall, progress, cancel);
+    match result {
+        Ok(done) if done.summary.interrupted => {
+            let at = format!("stopped at t = {:.2} s", done.summary.sim_s);
+            folder.end(Status::Interrupted, Some(at))?;
+            Ok(done)
+        }
+        other => folder.close(other),
+    }
+}
+
+fn run_simulation(
+    job: &Simulate,
+    folder: &mut RunFolder,
+    mut sim: Simulation,
+    skip: usize,
+    wall: std::time::Instant,
+    progress: &dyn Progress,
+    cancel: &Cancel,
+) -> Result<Simulated, StudyError> {
+    let (formation, gait) = (&job.formation, &job.gait);
     let csv_path = job.out.join("trajectory.csv");
     let mut csv = TrajectoryWriter::create(&csv_path, &sim.trajectory.bodies)?;
+    folder.wrote(&csv_path)?;
     csv.write_new(&sim.trajectory)?;
     progress.start("simulating", sim.total_steps() as u64);
     let mut written = Ok(());
@@ -112,7 +212,7 @@ pub fn simulate(
     let interrupted = !sim.done();
     let period = gait.period();
     let sim_s = sim.time();
-    let summary = summarize(&sim.trajectory, period, job.skip_cycles.min(sim_s as usize))
+    let summary = summarize(&sim.trajectory, period, skip.min(sim_s as usize))
         .or_else(|| summarize(&sim.trajectory, period, 0))
         .ok_or_else(|| {
             StudyError::Invalid(format!(
@@ -125,26 +225,6 @@ pub fn simulate(
     let joints = diagnostics.joints.as_ref();
     let [first, last] = summary.chain_end_travel(formation, gait.active);
     let source = Source::Engine(job.engine.clone());
-    let mut settings = BTreeMap::from([("dt_s".to_string(), sim.dt())]);
-    match &job.engine {
-        EngineConfig::QuasiStatic(c) => {
-            settings.insert("shape_samples".into(), c.shape.shape_samples as f64);
-            settings.insert("harmonics".into(), c.shape.harmonics as f64);
-            settings.insert("eps_min_m_s".into(), c.eps_min);
-        }
-        EngineConfig::Inertial(c) => {
-            settings.insert("shape_samples".into(), c.shape_samples as f64);
-            settings.insert("harmonics".into(), c.harmonics as f64);
-        }
-        EngineConfig::Rapier(c) => {
-            settings.insert("substep_s".into(), c.substep);
-            settings.insert("iterations".into(), c.iterations as f64);
-            settings.insert("servo_stiffness_nm_per_rad".into(), c.servo_stiffness);
-            settings.insert("servo_damping_nms_per_rad".into(), c.servo_damping);
-            settings.insert("passive_damping_nms_per_rad".into(), c.passive_damping);
-            settings.insert("ramp_cycles".into(), c.ramp_cycles);
-        }
-    }
     let shown = corner_bodies(formation);
     let names: Vec<&str> = shown.iter().map(String::as_str).collect();
     let title = format!(
@@ -154,7 +234,9 @@ pub fn simulate(
         source.label()
     );
     let stem = job.out.join("paths");
-    plot::write(&stem, &plot::paths(&title, &sim.trajectory, &names))?;
+    for file in plot::write(&stem, &plot::paths(&title, &sim.trajectory, &names))? {
+        folder.wrote(&file)?;
+    }
     let wall_s = wall.elapsed().as_secs_f64();
     let record = SimulationSummary {
         motion: Motion::new(
@@ -174,14 +256,14 @@ pub fn simulate(
             EngineConfig::Rapier(c) => Some(c.drive.name().to_string()),
             _ => None,
         },
-        engine_settings: settings,
+        engine_settings: engine_settings(&job.engine, Some(sim.dt())),
         terrain: job.terrain.name(),
         sim_s,
         wall_s,
         real_time_factor: sim_s / wall_s,
         dt_s: sim.dt(),
         cycles_simulated: sim_s / period,
-        skip_cycles: job.skip_cycles,
+        skip_cycles: skip,
         slip: st.slip_ratio(),
         per_cycle_displacement_mm: summary
             .per_cycle_displacement
@@ -199,10 +281,12 @@ pub fn simulate(
         loop_gap_max_mm: joints.map(|j| mm(j.loop_gap_max)),
         interrupted,
         trajectory_csv: csv_path.display().to_string(),
+        inputs: Inputs::of(formation, gait, Some(&job.terrain)),
         provenance: job.provenance.clone(),
     };
     let summary_json = job.out.join("summary.json");
     write_json(&summary_json, &record)?;
+    folder.wrote(&summary_json)?;
     Ok(Simulated {
         summary: record,
         motion: summary,
@@ -214,13 +298,13 @@ pub fn simulate(
 
 /// A kinematic prediction (Eqs. 2-9) of `gait` on `formation` over `cycles` cycles,
 /// sampled `samples_per_cycle` times a cycle: `trajectory.csv` and `summary.json` in
-/// `out`.
+/// `out` (claimed as [`RunFolder`]; `force` replaces another run's results).
 pub fn predict(
     formation: &Formation,
     gait: &Gait,
     model: &dyn SideVelocityModel,
     (cycles, samples_per_cycle): (f64, usize),
-    out: &Path,
+    (out, force): (&Path, bool),
     provenance: Provenance,
 ) -> Result<(Prediction, PredictionSummary), StudyError> {
     if !(cycles.is_finite() && cycles > 0.0 && cycles <= 1e6) {
@@ -237,13 +321,40 @@ pub fn predict(
             "1..=10000",
         ));
     }
-    let p = kinematic_prediction(formation, gait, model, cycles, samples_per_cycle);
-    let csv = out.join("trajectory.csv");
-    write_trajectory(&csv, &p.trajectory)?;
-    let summary =
-        PredictionSummary::new(formation, gait, &p, &csv.display().to_string(), provenance);
-    write_json(&out.join("summary.json"), &summary)?;
-    Ok((p, summary))
+    if cycles * samples_per_cycle as f64 > MAX_SAMPLES {
+        return Err(StudyError::out_of_range(
+            "--cycles x --samples-per-cycle",
+            cycles * samples_per_cycle as f64,
+            &format!("at most {MAX_SAMPLES:e} trajectory samples"),
+        ));
+    }
+    let mut folder = RunFolder::claim(
+        out,
+        "predict",
+        run_settings(
+            formation,
+            gait,
+            None,
+            serde_json::json!({"name": "kinematics", "model": model.name()}),
+            serde_json::json!({"cycles": cycles, "samples_per_cycle": samples_per_cycle}),
+        ),
+        provenance.clone(),
+        Rerun::Replace,
+        force,
+    )?;
+    let result = (|| {
+        let p = kinematic_prediction(formation, gait, model, cycles, samples_per_cycle);
+        let csv = out.join("trajectory.csv");
+        write_trajectory(&csv, &p.trajectory)?;
+        folder.wrote(&csv)?;
+        let summary =
+            PredictionSummary::new(formation, gait, &p, &csv.display().to_string(), provenance);
+        let path = out.join("summary.json");
+        write_json(&path, &summary)?;
+        folder.wrote(&path)?;
+        Ok((p, summary))
+    })();
+    folder.close(result)
 }
 
 /// The closed mesh shape of `gait` at `samples` instants of one cycle: `shape.csv` (every
@@ -252,12 +363,26 @@ pub fn shape(
     formation: &Formation,
     gait: &Gait,
     samples: usize,
-    out: &Path,
+    (out, force): (&Path, bool),
     provenance: Provenance,
 ) -> Result<ShapeSummary, StudyError> {
     if !(1..=100_000).contains(&samples) {
         return Err(StudyError::out_of_range("--samples", samples, "1..=100000"));
     }
+    let mut folder = RunFolder::claim(
+        out,
+        "shape",
+        run_settings(
+            formation,
+            gait,
+            None,
+            serde_json::Value::Null,
+            serde_json::json!({"samples": samples}),
+        ),
+        provenance.clone(),
+        Rerun::Replace,
+        force,
+    )?;
     let mut solver = ShapeSolver::new(formation, gait);
     let mut text = String::from("t_s,residual_mm,residual_deg,energy_mJ");
     for c in formation.cells() {
@@ -300,6 +425,8 @@ pub fn shape(
     }
     let path = out.join("shape.csv");
     write_file(&path, &text)?;
+    folder.wrote(&path)?;
+    folder.end(Status::Finished, None)?;
     Ok(ShapeSummary {
         gait: gait.name.clone(),
         formation: formation.name.clone(),
@@ -319,14 +446,13 @@ pub fn shape(
 }
 
 /// The joint targets (Eq. 1, every joint of Table 1) and motor targets (phi_1, phi_2 of
-/// every active JM) of `gait` over one cycle at `samples` instants, as CSV in degrees at
-/// `path`; returns the number of active JMs.
+/// every active JM) of `gait` over one cycle at `samples` instants, as CSV text in
+/// degrees, and the number of active JMs.
 pub fn targets(
     formation: &Formation,
     gait: &Gait,
     samples: usize,
-    path: &Path,
-) -> Result<usize, StudyError> {
+) -> Result<(String, usize), StudyError> {
     if !(1..=100_000).contains(&samples) {
         return Err(StudyError::out_of_range("--samples", samples, "1..=100000"));
     }
@@ -352,7 +478,7 @@ pub fn targets(
                     row.push(format!("{:.6}", a.to_degrees()));
                 }
             }
-            match gait.motor_targets(k, t) {
+            match gait.motor_targets(k, t)? {
                 Some((p1, p2)) => {
                     row.push(format!("{:.6}", p1.to_degrees()));
                     row.push(format!("{:.6}", p2.to_degrees()));
@@ -363,6 +489,5 @@ pub fn targets(
         text.push_str(&row.join(","));
         text.push('\n');
     }
-    write_file(path, &text)?;
-    Ok(active.len())
+    Ok((text, active.len()))
 }

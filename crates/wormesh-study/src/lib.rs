@@ -14,6 +14,7 @@ pub mod claims;
 pub mod error;
 pub mod inputs;
 pub mod jobs;
+pub mod outputs;
 pub mod progress;
 pub mod reproduce;
 pub mod source;

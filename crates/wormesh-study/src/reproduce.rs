@@ -361,7 +361,7 @@ fn angle_plot(
                 pitch.push((t, p.to_degrees()));
                 yaw.push((t, y.to_degrees()));
             }
-            if let Some((a, b)) = gait.motor_targets(k, t) {
+            if let Some((a, b)) = gait.motor_targets(k, t)? {
                 m1.push((t, a.to_degrees() / wormesh_core::gait::GEAR_RATIO));
                 m2.push((t, b.to_degrees() / wormesh_core::gait::GEAR_RATIO));
             }

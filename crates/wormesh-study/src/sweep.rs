@@ -16,6 +16,8 @@
 //!     source: Source::Kinematics,
 //!     cycles: 2.0,
 //!     out: out.clone(),
+//!     force: false,
+//!     provenance: wormesh_export::summary::Provenance::new(vec!["doc".into()]),
 //! };
 //! let done = sweep(&job, &Silent, &Cancel::new()).unwrap();
 //! assert_eq!(done.rows.len(), 3);
@@ -26,21 +28,30 @@
 
 use crate::error::{Context, StudyError};
 use crate::inputs;
+use crate::outputs::{Rerun, RunFolder, Status};
 use crate::progress::{Cancel, Progress};
 use crate::source::{run, Source};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use wormesh_core::angle::parse_angle;
 use wormesh_core::kinematics::NoSlip;
 use wormesh_core::{Formation, Gait, GaitSpec};
 use wormesh_export::mm;
 use wormesh_export::plot::{self, Arrow, ArrowMap, LinePlot, Plot, Series};
+use wormesh_export::summary::{engine_settings, FormationRecord, GaitRecord, Provenance};
 use wormesh_sim::TerrainSpec;
 
 /// Most steps of one swept parameter.
 pub const MAX_STEPS: usize = 10_000;
+
+/// Most gaits of a sweep (the grid's size is checked before anything runs): a million
+/// rows are about 200 MB of CSV.
+pub const MAX_GRID: usize = 1_000_000;
+
+/// Longest run per gait, cycles.
+pub const MAX_CYCLES: f64 = 10_000.0;
 
 /// One swept parameter: `NAME=FROM..TO:STEPS`.
 #[derive(Debug, Clone, PartialEq)]
@@ -63,6 +74,9 @@ pub fn parse_param(s: &str) -> Result<Param, StudyError> {
     let (name, range) = s.split_once('=').ok_or_else(bad)?;
     let (span, steps) = range.rsplit_once(':').ok_or_else(bad)?;
     let (from, to) = span.split_once("..").ok_or_else(bad)?;
+    if from.trim().is_empty() || to.trim().is_empty() || to.starts_with('.') {
+        return Err(bad());
+    }
     let steps: usize = steps.trim().parse().map_err(|_| {
         StudyError::Invalid(format!(
             "`--param {s}`: STEPS = {steps:?} is not a whole number"
@@ -110,6 +124,99 @@ pub struct Sweep {
     pub cycles: f64,
     /// Output folder: sweep.csv and map.png / map.svg.
     pub out: PathBuf,
+    /// Replace a folder that holds another sweep (or another command's results).
+    pub force: bool,
+    /// What asked for it.
+    pub provenance: Provenance,
+}
+
+/// What a sweep will cost, estimated before it runs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Estimate {
+    /// Gaits on the grid.
+    pub gaits: usize,
+    /// Simulated time over every gait, s (of the base gait's period).
+    pub simulated_s: f64,
+    /// Wall time on one thread at the engine's typical real-time factor, s (rough).
+    pub wall_s: f64,
+    /// Size of sweep.csv, bytes (rough).
+    pub csv_bytes: f64,
+}
+
+impl Sweep {
+    /// Checks the sweep's settings before any work: a finite, positive number of cycles
+    /// (at most [`MAX_CYCLES`]), every parameter swept once and not also fixed, a grid of
+    /// at most [`MAX_GRID`] gaits; returns the number of gaits.
+    pub fn check(&self) -> Result<usize, StudyError> {
+        if !(self.cycles.is_finite() && self.cycles > 0.0 && self.cycles <= MAX_CYCLES) {
+            return Err(StudyError::out_of_range(
+                "--cycles",
+                self.cycles,
+                &format!("a number in (0, {MAX_CYCLES}]"),
+            ));
+        }
+        if self.params.is_empty() {
+            return Err(StudyError::Invalid(
+                "a sweep needs at least one `--param`".into(),
+            ));
+        }
+        for (k, p) in self.params.iter().enumerate() {
+            if self.params[..k].iter().any(|q| q.name == p.name) {
+                return Err(StudyError::Invalid(format!(
+                    "`--param {}` is given twice: sweep each parameter once",
+                    p.name
+                )));
+            }
+            if self
+                .fixed
+                .iter()
+                .any(|f| f.split_once('=').map(|(n, _)| n.trim()) == Some(p.name.as_str()))
+            {
+                return Err(StudyError::Invalid(format!(
+                    "`{}` is both swept (`--param`) and fixed (`--fixed`): choose one",
+                    p.name
+                )));
+            }
+        }
+        self.params
+            .iter()
+            .try_fold(1usize, |n, p| n.checked_mul(p.values.len()))
+            .filter(|&n| n <= MAX_GRID)
+            .ok_or_else(|| {
+                StudyError::out_of_range(
+                    "the sweep's grid",
+                    format!(
+                        "{} gaits",
+                        self.params
+                            .iter()
+                            .map(|p| p.values.len().to_string())
+                            .collect::<Vec<_>>()
+                            .join(" x ")
+                    ),
+                    &format!("at most {MAX_GRID} gaits"),
+                )
+            })
+    }
+
+    /// What the sweep will cost (rough: the engines' typical speed on the 3x3 mesh).
+    pub fn estimate(&self, period: f64) -> Result<Estimate, StudyError> {
+        let gaits = self.check()?;
+        let simulated_s = gaits as f64 * self.cycles * period;
+        // Whole-run real-time factors on one thread (docs/PERFORMANCE.md).
+        let speed = match self.source.name() {
+            "kinematics" => 1e7,
+            "shape" => 1000.0,
+            "shape-inertial" => 40.0,
+            "rapier" => 20.0,
+            _ => 15.0,
+        };
+        Ok(Estimate {
+            gaits,
+            simulated_s,
+            wall_s: simulated_s / speed,
+            csv_bytes: gaits as f64 * (120.0 + 20.0 * self.params.len() as f64),
+        })
+    }
 }
 
 /// The result columns after the parameters.
@@ -145,6 +252,8 @@ pub struct SweepResult {
     pub csv: PathBuf,
     /// The map's file stem (`.png`, `.svg`), None when nothing was drawn.
     pub plot: Option<PathBuf>,
+    /// The line of a torn last row of an earlier run that was dropped, if any.
+    pub repaired: Option<usize>,
 }
 
 impl SweepResult {
@@ -155,13 +264,132 @@ impl SweepResult {
     }
 }
 
-/// Runs `job`, keeping the finished rows of an earlier run of the same grid in its
-/// folder; Ctrl-C (`cancel`) keeps the rows finished so far.
+/// One grid point's gait and ground.
+fn point_job(
+    job: &Sweep,
+    base: &GaitSpec,
+    friction: Option<f64>,
+    idx: &[usize],
+) -> Result<(Gait, wormesh_sim::Terrain), StudyError> {
+    let mut spec = base.clone();
+    let mut mu = friction;
+    for (p, &i) in job.params.iter().zip(idx) {
+        if p.name == "friction" {
+            mu = Some(p.values[i]);
+        } else {
+            spec.set(&format!("{}={}", p.name, p.text[i]))?;
+        }
+    }
+    let at = || {
+        let at: Vec<String> = job
+            .params
+            .iter()
+            .zip(idx)
+            .map(|(p, &i)| format!("{}={}", p.name, p.text[i]))
+            .collect();
+        format!("sweep point {}", at.join(", "))
+    };
+    let gait = Gait::resolve(&spec, &job.formation).context(at)?;
+    let terrain = TerrainSpec {
+        friction: mu,
+        ..TerrainSpec::default()
+    }
+    .build()
+    .context(at)?;
+    Ok((gait, terrain))
+}
+
+/// Sweep rows by grid index.
+type Rows = BTreeMap<usize, Vec<String>>;
+
+/// The rows of an earlier run in `csv_path` with this `header`: a torn last row (cut by
+/// a kill) is dropped and its line returned; any other damage is an error naming the
+/// line.
+fn read_rows(csv_path: &Path, header: &[String]) -> Result<(Rows, Option<usize>), StudyError> {
+    let damaged = |line: usize, what: String| {
+        StudyError::Invalid(format!(
+            "{} line {line}: {what}; delete the file or rerun with --force to start the sweep anew",
+            csv_path.display()
+        ))
+    };
+    let mut rows = BTreeMap::new();
+    let text = std::fs::read_to_string(csv_path).map_err(|source| StudyError::Read {
+        path: csv_path.to_path_buf(),
+        source,
+    })?;
+    let mut r = csv::ReaderBuilder::new()
+        .flexible(true)
+        .has_headers(false)
+        .from_reader(text.as_bytes());
+    let records: Vec<csv::Result<csv::StringRecord>> = r.records().collect();
+    let last = records.len();
+    let mut repaired = None;
+    for (k, rec) in records.into_iter().enumerate() {
+        let line = k + 1;
+        let row: Option<Vec<String>> = rec.ok().map(|r| r.iter().map(String::from).collect());
+        if k == 0 {
+            if row.as_deref() != Some(header) {
+                return Err(damaged(
+                    1,
+                    format!("the header is not this sweep's ({})", header.join(",")),
+                ));
+            }
+            continue;
+        }
+        let index = row
+            .as_ref()
+            .filter(|r| r.len() == header.len())
+            .and_then(|r| r[0].parse::<usize>().ok());
+        match (index, row) {
+            (Some(i), Some(row)) => {
+                rows.insert(i, row);
+            }
+            // A kill can tear the last row only: drop it, it is run again.
+            (_, row) if line == last && (!text.ends_with('\n') || row.is_none()) => {
+                repaired = Some(line);
+            }
+            (_, row) => {
+                let fields = row.map(|r| r.len()).unwrap_or(0);
+                return Err(damaged(
+                    line,
+                    format!(
+                        "{fields} fields, expected {} starting with the row's index",
+                        header.len()
+                    ),
+                ));
+            }
+        }
+    }
+    Ok((rows, repaired))
+}
+
+/// The settings that decide a sweep's rows (the run record's).
+fn settings(job: &Sweep, base: &GaitSpec) -> serde_json::Value {
+    let base_gait = Gait::resolve(base, &job.formation)
+        .map(|g| serde_json::to_value(GaitRecord::of(&job.formation, &g)).unwrap_or_default())
+        .unwrap_or_else(|_| serde_json::Value::String(format!("{base:?}")));
+    serde_json::json!({
+        "base_gait": base_gait,
+        "fixed": job.fixed,
+        "params": job.params.iter().map(|p| p.name.clone()).collect::<Vec<_>>(),
+        "formation": FormationRecord::of(&job.formation),
+        "engine": {
+            "name": job.source.name(),
+            "settings": job.source.engine().map(|e| engine_settings(e, None)),
+        },
+        "cycles": job.cycles,
+    })
+}
+
+/// Runs `job`, keeping the finished rows of an earlier run of the same sweep in its
+/// folder (its `run.json` names the settings; a folder of another sweep is refused unless
+/// `job.force`); Ctrl-C (`cancel`) keeps the rows finished so far.
 pub fn sweep(
     job: &Sweep,
     progress: &dyn Progress,
     cancel: &Cancel,
 ) -> Result<SweepResult, StudyError> {
+    let total = job.check()?;
     let params = &job.params;
     let sets: Vec<String> = job
         .fixed
@@ -177,7 +405,6 @@ pub fn sweep(
                 StudyError::Invalid(format!("`--fixed friction={f}` is not a number"))
             })?);
     }
-    let total: usize = params.iter().map(|p| p.values.len()).product();
     let point = |mut index: usize| -> Vec<usize> {
         let mut idx = vec![0; params.len()];
         for (k, p) in params.iter().enumerate().rev() {
@@ -187,70 +414,51 @@ pub fn sweep(
         idx
     };
     // Every gait of the grid must be valid before anything runs.
-    let mut jobs = Vec::with_capacity(total);
     for n in 0..total {
-        let idx = point(n);
-        let mut spec: GaitSpec = base.clone();
-        let mut mu = friction;
-        for (p, &i) in params.iter().zip(&idx) {
-            if p.name == "friction" {
-                mu = Some(p.values[i]);
-            } else {
-                spec.set(&format!("{}={}", p.name, p.text[i]))?;
-            }
-        }
-        let gait = Gait::resolve(&spec, &job.formation).context(|| {
-            let at: Vec<String> = params
-                .iter()
-                .zip(&idx)
-                .map(|(p, &i)| format!("{}={}", p.name, p.text[i]))
-                .collect();
-            format!("sweep point {}", at.join(", "))
-        })?;
-        let terrain = TerrainSpec {
-            friction: mu,
-            ..TerrainSpec::default()
-        }
-        .build()?;
-        jobs.push((n, idx, gait, terrain));
+        point_job(job, &base, friction, &point(n))?;
     }
+    let mut folder = RunFolder::claim(
+        &job.out,
+        "sweep",
+        settings(job, &base),
+        job.provenance.clone(),
+        Rerun::Resume,
+        job.force,
+    )?;
     let csv_path = job.out.join("sweep.csv");
     let mut header: Vec<String> = vec!["index".into()];
     header.extend(params.iter().map(|p| p.name.clone()));
     header.extend(COLUMNS.iter().map(|c| c.to_string()));
     // Rows of an earlier run of the same sweep are kept and skipped.
     let mut done: BTreeMap<usize, Vec<String>> = BTreeMap::new();
-    let csv_error = |e: csv::Error| StudyError::Invalid(format!("{}: {e}", csv_path.display()));
+    let mut repaired = None;
     if csv_path.is_file() {
-        let mut r = csv::Reader::from_path(&csv_path).map_err(csv_error)?;
-        let old: Vec<String> = r
-            .headers()
-            .map_err(csv_error)?
-            .iter()
-            .map(String::from)
-            .collect();
-        if old == header {
-            for rec in r.records() {
-                let row: Vec<String> = rec.map_err(csv_error)?.iter().map(String::from).collect();
-                if let Some(i) = row.first().and_then(|s| s.parse::<usize>().ok()) {
-                    if i >= total {
-                        continue;
-                    }
-                    let idx = point(i);
-                    let same = params
+        if !folder.resumed && !job.force {
+            return Err(StudyError::Invalid(format!(
+                "{} has no record of the settings that made it: choose another --out, or add --force to replace it",
+                csv_path.display()
+            )));
+        }
+        if folder.resumed {
+            let (rows, torn) = read_rows(&csv_path, &header)?;
+            repaired = torn;
+            for (i, row) in rows {
+                let same = i < total
+                    && params
                         .iter()
-                        .zip(&idx)
+                        .zip(&point(i))
                         .enumerate()
                         .all(|(k, (p, &j))| row.get(k + 1) == Some(&p.text[j]));
-                    if same && row.last().is_some_and(|s| s == "ok") {
-                        done.insert(i, row);
-                    }
+                if same && row.last().is_some_and(|s| s == "ok") {
+                    done.insert(i, row);
                 }
             }
         }
     }
     let done_before = done.len();
-    let todo: Vec<_> = jobs.iter().filter(|j| !done.contains_key(&j.0)).collect();
+    let todo: Vec<usize> = (0..total).filter(|n| !done.contains_key(n)).collect();
+    let csv_error = |e: csv::Error| StudyError::Invalid(format!("{}: {e}", csv_path.display()));
+    let io_error = |e: std::io::Error| StudyError::Invalid(format!("{}: {e}", csv_path.display()));
     let write_all = |rows: &BTreeMap<usize, Vec<String>>| -> Result<(), StudyError> {
         wormesh_export::create_parent(&csv_path)?;
         let mut w = csv::Writer::from_path(&csv_path).map_err(csv_error)?;
@@ -258,33 +466,33 @@ pub fn sweep(
         for row in rows.values() {
             w.write_record(row).map_err(csv_error)?;
         }
-        w.flush()
-            .map_err(|e| StudyError::Invalid(format!("{}: {e}", csv_path.display())))
+        w.flush().map_err(io_error)
     };
     write_all(&done)?;
-    let writer = Mutex::new(
-        csv::WriterBuilder::new().from_writer(
-            std::fs::OpenOptions::new()
-                .append(true)
-                .open(&csv_path)
-                .map_err(|e| StudyError::Invalid(format!("{}: {e}", csv_path.display())))?,
-        ),
-    );
+    folder.wrote(&csv_path)?;
+    let writer = Mutex::new(csv::Writer::from_writer(
+        std::fs::OpenOptions::new()
+            .append(true)
+            .open(&csv_path)
+            .map_err(io_error)?,
+    ));
     let rows = Mutex::new(done);
     progress.start("sweep", todo.len() as u64);
     let skip = if job.cycles >= 2.0 { 1 } else { 0 };
     let results: Vec<Result<(), StudyError>> = todo
         .par_iter()
-        .map(|(n, idx, gait, terrain)| {
+        .map(|&n| {
             if cancel.is_cancelled() {
                 return Ok(());
             }
+            let idx = point(n);
+            let (gait, terrain) = point_job(job, &base, friction, &idx)?;
             let mut row: Vec<String> = vec![n.to_string()];
-            row.extend(params.iter().zip(idx).map(|(p, &i)| p.text[i].clone()));
+            row.extend(params.iter().zip(&idx).map(|(p, &i)| p.text[i].clone()));
             match run(
                 &job.formation,
-                gait,
-                terrain,
+                &gait,
+                &terrain,
                 &job.source,
                 &NoSlip,
                 job.cycles,
@@ -312,7 +520,7 @@ pub fn sweep(
                 }
                 Err(e) => {
                     row.extend(std::iter::repeat_n(String::new(), COLUMNS.len() - 1));
-                    row.push(format!("failed: {e}").replace(',', ";"));
+                    row.push(format!("failed: {e}").replace([',', '\n'], ";"));
                 }
             }
             {
@@ -320,18 +528,19 @@ pub fn sweep(
                     .lock()
                     .map_err(|_| StudyError::Invalid("CSV writer poisoned".into()))?;
                 w.write_record(&row).map_err(csv_error)?;
-                w.flush()
-                    .map_err(|e| StudyError::Invalid(format!("{}: {e}", csv_path.display())))?;
+                w.flush().map_err(io_error)?;
             }
             rows.lock()
                 .map_err(|_| StudyError::Invalid("rows poisoned".into()))?
-                .insert(*n, row);
+                .insert(n, row);
             progress.advance(1);
             Ok(())
         })
         .collect();
     progress.finish();
-    results.into_iter().collect::<Result<(), _>>()?;
+    if let Some(e) = results.into_iter().find_map(Result::err) {
+        return folder.close(Err(e));
+    }
     let rows = rows
         .into_inner()
         .map_err(|_| StudyError::Invalid("rows poisoned".into()))?;
@@ -351,11 +560,22 @@ pub fn sweep(
         interrupted,
         csv: csv_path,
         plot: None,
+        repaired,
     };
     if !result.rows.is_empty() {
         let stem = job.out.join("map");
-        plot::write(&stem, &map(job, &base, &result, &point))?;
+        let [png, svg] = plot::write(&stem, &map(job, &base, &result, &point))?;
+        folder.wrote(&png)?;
+        folder.wrote(&svg)?;
         result.plot = Some(stem);
+    }
+    if interrupted {
+        folder.end(
+            Status::Interrupted,
+            Some(format!("{} of {total} rows", result.rows.len())),
+        )?;
+    } else {
+        folder.end(Status::Finished, None)?;
     }
     Ok(result)
 }

@@ -3,6 +3,7 @@
 
 use crate::args::EngineArgs;
 use crate::progress::{cancel, Bar};
+use crate::say::say;
 use anyhow::Result;
 use std::path::PathBuf;
 use wormesh_study::calibrate::{calibrate_model, calibrate_prototype, BOUNDS};
@@ -33,6 +34,9 @@ pub struct ModelArgs {
     /// Where to save the fit (JSON).
     #[arg(long, short = 'o', default_value = "out/calibrate/model.json")]
     pub output: PathBuf,
+    /// Print one JSON object (the fit's figures) instead of the text.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Options of `wormesh calibrate prototype`.
@@ -48,6 +52,9 @@ pub struct PrototypeArgs {
     /// Objective evaluations of the search.
     #[arg(long, default_value_t = 120)]
     pub evaluations: usize,
+    /// Print one JSON object (parameters, figures) instead of the text.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Runs a `calibrate` subcommand.
@@ -62,10 +69,28 @@ pub fn run(cmd: &CalibrateCommand) -> Result<()> {
                 &source,
                 a.cycles,
                 &a.output,
-                &Bar::new(false),
+                &Bar::new(a.json),
                 &cancel(),
             )?;
-            println!(
+            if a.json {
+                say!(
+                    "{}",
+                    serde_json::json!({
+                        "output": a.output.display().to_string(),
+                        "source": fit.model.source,
+                        "gaits": fit.gaits,
+                        "fitted": fit.fitted,
+                        "held_out": fit.held_out,
+                        "compared": fit.compared,
+                        "held_out_mean_error": fit.model.held_out_mean_error,
+                        "held_out_max_error": fit.model.held_out_max_error,
+                        "analytic_mean_error": fit.analytic_error.0,
+                        "analytic_max_error": fit.analytic_error.1,
+                    })
+                );
+                return Ok(());
+            }
+            say!(
                 "calibrate model: {} gaits ({} fitted, {} held out, {} of them moving faster than 5 % of the fastest) with the {} in {:.1} s",
                 fit.gaits,
                 fit.fitted,
@@ -74,38 +99,42 @@ pub fn run(cmd: &CalibrateCommand) -> Result<()> {
                 source.label(),
                 start.elapsed().as_secs_f64()
             );
-            println!(
+            say!(
                 "  held-out error relative to the speed: calibrated mean {:.1} %, max {:.1} %; analytic no-slip mean {:.0} %, max {:.0} %",
                 100.0 * fit.model.held_out_mean_error.unwrap_or(f64::NAN),
                 100.0 * fit.model.held_out_max_error.unwrap_or(f64::NAN),
                 100.0 * fit.analytic_error.0,
                 100.0 * fit.analytic_error.1
             );
-            println!(
+            say!(
                 "  wrote {} (use: wormesh predict --gait G --model {})",
                 a.output.display(),
                 a.output.display()
             );
         }
         CalibrateCommand::Prototype(a) => {
-            let fit = calibrate_prototype(&a.output, a.evaluations, &Bar::new(false), &cancel())?;
-            println!(
+            let fit = calibrate_prototype(&a.output, a.evaluations, &Bar::new(a.json), &cancel())?;
+            if a.json {
+                say!("{}", serde_json::to_string(&fit)?);
+                return Ok(());
+            }
+            say!(
                 "calibrate prototype: {} evaluations in {:.1} s",
                 fit.evaluations,
                 start.elapsed().as_secs_f64()
             );
             for (k, (name, lo, hi)) in BOUNDS.iter().enumerate() {
-                println!("  {name} = {:.2} (bounds {lo}-{hi})", fit.parameters[k]);
+                say!("  {name} = {:.2} (bounds {lo}-{hi})", fit.parameters[k]);
             }
             for (k, (name, target)) in PROTOTYPE.iter().enumerate() {
-                println!(
+                say!(
                     "  {name}: prototype {target}, default {:.2}, calibrated {:.2} ({:+.0} %)",
                     fit.default_figures[k],
                     fit.figures[k],
                     100.0 * (fit.figures[k] - target) / target
                 );
             }
-            println!(
+            say!(
                 "  C7 within 25 %: {}",
                 if fit.within_25_percent {
                     "yes"
@@ -113,7 +142,7 @@ pub fn run(cmd: &CalibrateCommand) -> Result<()> {
                     "no: see docs/calibration.md for why"
                 }
             );
-            println!(
+            say!(
                 "  wrote {} and {}",
                 fit.formation_file.display(),
                 fit.terrain_file.display()

@@ -1,6 +1,7 @@
 //! `wormesh export`: MJCF (MuJoCo) and URDF.
 
 use crate::args::GaitArgs;
+use crate::say::say;
 use anyhow::{ensure, Result};
 use std::path::PathBuf;
 use wormesh_export::{mjcf, urdf, write_file};
@@ -37,6 +38,9 @@ pub struct MjcfArgs {
     /// Output file.
     #[arg(long, short = 'o', default_value = "robot.xml")]
     pub output: PathBuf,
+    /// Print one JSON object (the files written) instead of the text.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Options of `wormesh export urdf`.
@@ -48,6 +52,9 @@ pub struct UrdfArgs {
     /// Output file.
     #[arg(long, short = 'o', default_value = "robot.urdf")]
     pub output: PathBuf,
+    /// Print one JSON object (the file written) instead of the text.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Runs an `export` subcommand.
@@ -61,11 +68,7 @@ pub fn run(cmd: &ExportCommand) -> Result<()> {
             );
             let (formation, gait) = match &a.gait {
                 Some(g) => {
-                    let args = GaitArgs {
-                        gait: g.clone(),
-                        formation: a.formation.clone(),
-                        set: a.set.clone(),
-                    };
+                    let args = GaitArgs::of(g, a.formation.clone(), a.set.clone());
                     let (f, g) = args.load()?;
                     (f, Some(g))
                 }
@@ -74,16 +77,32 @@ pub fn run(cmd: &ExportCommand) -> Result<()> {
             let terrain = inputs::terrain(a.terrain.as_deref())?;
             let xml = mjcf::mjcf(&formation, gait.as_ref(), terrain.friction(0.0, 0.0))?;
             write_file(&a.output, &xml)?;
-            println!(
+            let targets = match &gait {
+                Some(g) => {
+                    let csv = a.output.with_extension("targets.csv");
+                    write_file(&csv, &mjcf::targets_csv(&formation, g, a.samples))?;
+                    Some((csv, g))
+                }
+                None => None,
+            };
+            if a.json {
+                say!(
+                    "{}",
+                    serde_json::json!({
+                        "mjcf": a.output.display().to_string(),
+                        "targets_csv": targets.as_ref().map(|t| t.0.display().to_string()),
+                    })
+                );
+                return Ok(());
+            }
+            say!(
                 "wrote {} ({} CMs, {} JMs)",
                 a.output.display(),
                 formation.cells().len(),
                 formation.jms().len()
             );
-            if let Some(g) = &gait {
-                let csv = a.output.with_extension("targets.csv");
-                write_file(&csv, &mjcf::targets_csv(&formation, g, a.samples))?;
-                println!(
+            if let Some((csv, g)) = &targets {
+                say!(
                     "wrote {} (actuator targets of {} over one {:.3} s cycle, rad)",
                     csv.display(),
                     g.name,
@@ -94,7 +113,14 @@ pub fn run(cmd: &ExportCommand) -> Result<()> {
         ExportCommand::Urdf(a) => {
             let formation = inputs::formation(a.formation.as_deref())?;
             write_file(&a.output, &urdf::urdf(&formation)?)?;
-            println!("wrote {}", a.output.display());
+            if a.json {
+                say!(
+                    "{}",
+                    serde_json::json!({"urdf": a.output.display().to_string()})
+                );
+            } else {
+                say!("wrote {}", a.output.display());
+            }
         }
     }
     Ok(())

@@ -1,11 +1,13 @@
 //! `wormesh predict`: the kinematic prediction of a gait (Eqs. 2-9).
 
-use crate::args::GaitArgs;
+use crate::args::{stem, GaitArgs};
+use crate::say::say;
 use anyhow::{ensure, Context, Result};
 use std::path::PathBuf;
 use wormesh_core::kinematics::{calibrated, Calibrated, NoSlip, SideVelocityModel};
 use wormesh_export::mm;
 use wormesh_export::summary::Provenance;
+use wormesh_study::jobs;
 
 /// Options of `wormesh predict`.
 #[derive(Debug, clap::Args)]
@@ -18,9 +20,13 @@ pub struct Args {
     /// Trajectory samples per cycle.
     #[arg(long, default_value_t = 20)]
     pub samples_per_cycle: usize,
-    /// Output directory for trajectory.csv [default: out/predict/<gait>].
+    /// Output directory for trajectory.csv and summary.json [default: out/predict/<gait>,
+    /// with the formation when it is not the default].
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Replace the results of another run in the output directory.
+    #[arg(long)]
+    pub force: bool,
     /// A calibrated side-velocity model (JSON from `wormesh calibrate model`) instead of
     /// the analytic no-slip one.
     #[arg(long)]
@@ -59,65 +65,71 @@ pub fn run(args: &Args) -> Result<()> {
         Some(m) => m,
         None => &NoSlip,
     };
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("out/predict").join(&gait.name));
-    let (p, summary) = wormesh_study::jobs::predict(
+    let out = args.out.clone().unwrap_or_else(|| {
+        let formation = args.gait.formation.as_deref().map(stem).unwrap_or("");
+        let model = args
+            .model
+            .as_deref()
+            .and_then(|m| m.to_str())
+            .map(stem)
+            .unwrap_or("");
+        jobs::default_folder("predict", &[&gait.name, formation, model])
+    });
+    let (p, summary) = jobs::predict(
         &formation,
         &gait,
         model,
         (args.cycles, args.samples_per_cycle),
-        &out,
+        (&out, args.force),
         Provenance::of_this_process(),
     )?;
     if args.json {
-        println!("{}", serde_json::to_string(&summary)?);
+        say!("{}", serde_json::to_string(&summary)?);
         return Ok(());
     }
     let t = &p.twist;
-    println!(
-        "wormesh predict: {} on {} ({})",
-        gait.name, formation.name, gait.description
-    );
-    println!(
+    say!("wormesh predict: {} on {}", gait.name, formation.name);
+    say!("  {}", wormesh_export::table::gait_line(&formation, &gait));
+    say!(
         "  model {}, {} mechanism; period {:.3} s, {} cycles",
         p.model,
         gait.mechanism.name(),
         p.period,
         p.cycles
     );
-    println!(
+    say!(
         "  body velocity (gait frame: y along the active {:?}-chains)",
         gait.active
     );
-    println!("    v_x   {:>9.4} mm/s   (transverse)", mm(t.v_x));
-    println!("    v_y   {:>9.4} mm/s   (along the chains)", mm(t.v_y));
+    say!("    v_x   {:>9.4} mm/s   (transverse)", mm(t.v_x));
+    say!("    v_y   {:>9.4} mm/s   (along the chains)", mm(t.v_y));
     let m = &summary.motion;
-    println!(
+    say!(
         "    speed {:>9.4} mm/s, direction {:.1} deg from x",
-        m.speed_mm_s, m.direction_deg
+        m.speed_mm_s,
+        m.direction_deg
     );
-    println!(
+    say!(
         "    omega {:>9.5} deg/s, {:.4} deg per cycle",
-        m.omega_deg_s, m.heading_deg_per_cycle
+        m.omega_deg_s,
+        m.heading_deg_per_cycle
     );
     match m.turning_radius_mm {
-        Some(r) => println!("    turning radius {r:.1} mm"),
-        None => println!("    turning radius: none (straight)"),
+        Some(r) => say!("    turning radius {r:.1} mm"),
+        None => say!("    turning radius: none (straight)"),
     }
     let chains: Vec<String> = summary
         .v_chains_mm_s
         .iter()
         .map(|v| format!("{v:.4}"))
         .collect();
-    println!(
+    say!(
         "  side velocities (Eqs. 6-7): V_L {:.4}, V_R {:.4}, V_F/M/B [{}] mm/s",
         summary.v_l_mm_s,
         summary.v_r_mm_s,
         chains.join(", ")
     );
-    println!(
+    say!(
         "  wrote {} ({} samples, ground frame, mm)",
         summary.trajectory_csv,
         p.trajectory.len()

@@ -2,6 +2,7 @@
 //! claims C1-C7 checked with the measured numbers, and the plots.
 
 use crate::progress::{cancel, Bar};
+use crate::say::say;
 use anyhow::Result;
 use std::path::PathBuf;
 use wormesh_study::reproduce::{reproduce, Reproduce};
@@ -23,6 +24,12 @@ pub struct Args {
     /// Output directory for report.md and the plots.
     #[arg(long, default_value = "out/reproduce")]
     pub out: PathBuf,
+    /// Exit non-zero when a claim is not held (C1-C5 by any source, C6, C7).
+    #[arg(long)]
+    pub strict: bool,
+    /// Print one JSON object (the report, every claim) instead of the text.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// `all` or one engine.
@@ -60,16 +67,32 @@ pub fn run(args: &Args) -> Result<()> {
         sources,
         out: args.out.clone(),
     };
-    let r = reproduce(&job, &Bar::new(false), &cancel())?;
-    for c in &r.claims {
-        let held = if c.held { "held" } else { "NOT held" };
-        println!("{} {held}: {}: {}", c.id, c.source, c.text);
+    let r = reproduce(&job, &Bar::new(args.json), &cancel())?;
+    if args.json {
+        let claims: Vec<serde_json::Value> = r
+            .claims
+            .iter()
+            .map(|c| serde_json::json!({"id": c.id, "source": c.source, "held": c.held, "text": c.text}))
+            .collect();
+        say!(
+            "{}",
+            serde_json::json!({"report": r.report.display().to_string(), "claims": claims})
+        );
+    } else {
+        for c in &r.claims {
+            let held = if c.held { "held" } else { "NOT held" };
+            say!("{} {held}: {}: {}", c.id, c.source, c.text);
+        }
+        say!(
+            "wrote {} and plots in {} ({:.1} s)",
+            r.report.display(),
+            args.out.join("plots").display(),
+            start.elapsed().as_secs_f64()
+        );
     }
-    println!(
-        "wrote {} and plots in {} ({:.1} s)",
-        r.report.display(),
-        args.out.join("plots").display(),
-        start.elapsed().as_secs_f64()
-    );
+    let failed: Vec<&str> = r.claims.iter().filter(|c| !c.held).map(|c| c.id).collect();
+    if args.strict && !failed.is_empty() {
+        anyhow::bail!("--strict: claims not held: {}", failed.join(", "));
+    }
     Ok(())
 }

@@ -3,6 +3,7 @@
 //! feature `socketcan`, or `--dry-run`, which prints the frames (candump style).
 
 use crate::args::GaitArgs;
+use crate::say::say;
 use anyhow::{ensure, Result};
 use std::time::Duration;
 use wormesh_firmware::can::{CanFrame, Message};
@@ -16,7 +17,7 @@ pub enum RobotCommand {
         #[command(flatten)]
         gait: GaitArgs,
         /// Gait version the nodes start with.
-        #[arg(long, default_value_t = 1)]
+        #[arg(long = "gait-version", default_value_t = 1)]
         version: u8,
         #[command(flatten)]
         bus: BusArgs,
@@ -24,7 +25,7 @@ pub enum RobotCommand {
     /// Start the gait of a version.
     Start {
         /// Gait version.
-        #[arg(long, default_value_t = 1)]
+        #[arg(long = "gait-version", default_value_t = 1)]
         version: u8,
         #[command(flatten)]
         bus: BusArgs,
@@ -53,6 +54,21 @@ pub struct BusArgs {
     /// Print the frames instead of sending them.
     #[arg(long)]
     pub dry_run: bool,
+    /// Print each frame as a JSON line (`{"frame": "020#...", "message": "..."}`).
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// One frame as text: candump notation and the decoded message, or a JSON line.
+fn show(f: &CanFrame, json: bool) -> String {
+    let decoded = Message::decode(f)
+        .map(|m| format!("{m:?}"))
+        .unwrap_or_else(|e| format!("undecodable: {e:?}"));
+    if json {
+        serde_json::json!({"frame": candump(f), "message": decoded}).to_string()
+    } else {
+        format!("{}  {decoded}", candump(f))
+    }
 }
 
 fn open(bus: &BusArgs) -> Result<Box<dyn Transport>> {
@@ -78,14 +94,18 @@ fn send_all(bus: &BusArgs, frames: &[CanFrame]) -> Result<()> {
     for f in frames {
         t.send(f)?;
         if bus.dry_run {
-            let decoded = Message::decode(f)
-                .map(|m| format!("{m:?}"))
-                .unwrap_or_else(|e| format!("{e:?}"));
-            println!("{}  {}", candump(f), decoded);
+            say!("{}", show(f, bus.json));
         }
     }
     if !bus.dry_run {
-        println!("sent {} frame(s) on {}", frames.len(), bus.interface);
+        if bus.json {
+            say!(
+                "{}",
+                serde_json::json!({"sent": frames.len(), "interface": bus.interface})
+            );
+        } else {
+            say!("sent {} frame(s) on {}", frames.len(), bus.interface);
+        }
     }
     Ok(())
 }
@@ -106,16 +126,18 @@ pub fn run(cmd: &RobotCommand) -> Result<()> {
                 seconds.is_finite() && *seconds > 0.0 && *seconds <= 86_400.0,
                 "`--seconds` = {seconds} is out of range: allowed (0, 86400]"
             );
+            if bus.dry_run {
+                say!(
+                    "dry run: would listen on {} for {seconds} s and print every heartbeat, telemetry and fault frame (candump style, decoded)",
+                    bus.interface
+                );
+                return Ok(());
+            }
             let mut t = open(bus)?;
             let end = std::time::Instant::now() + Duration::from_secs_f64(*seconds);
             while std::time::Instant::now() < end {
-                match t.recv(Duration::from_millis(100))? {
-                    Some(f) => match Message::decode(&f) {
-                        Ok(m) => println!("{}  {m:?}", candump(&f)),
-                        Err(e) => println!("{}  undecodable: {e:?}", candump(&f)),
-                    },
-                    None if bus.dry_run => break,
-                    None => {}
+                if let Some(f) = t.recv(Duration::from_millis(100))? {
+                    say!("{}", show(&f, bus.json));
                 }
             }
             Ok(())

@@ -1,9 +1,11 @@
 //! `wormesh shape`: the mesh shape of a gait over one cycle, loops closed.
 
-use crate::args::GaitArgs;
+use crate::args::{stem, GaitArgs};
+use crate::say::say;
 use anyhow::Result;
 use std::path::PathBuf;
 use wormesh_export::summary::Provenance;
+use wormesh_study::jobs;
 
 /// Options of `wormesh shape`.
 #[derive(Debug, clap::Args)]
@@ -13,9 +15,13 @@ pub struct Args {
     /// Instants per cycle.
     #[arg(long, default_value_t = 32)]
     pub samples: usize,
-    /// Output directory for shape.csv [default: out/shape/<gait>].
+    /// Output directory for shape.csv [default: out/shape/<gait>, with the formation
+    /// when it is not the default].
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Replace the results of another run in the output directory.
+    #[arg(long)]
+    pub force: bool,
     /// Print one JSON object instead of the text summary.
     #[arg(long)]
     pub json: bool,
@@ -24,30 +30,32 @@ pub struct Args {
 /// Runs `wormesh shape`.
 pub fn run(args: &Args) -> Result<()> {
     let (formation, gait) = args.gait.load()?;
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("out/shape").join(&gait.name));
-    let s = wormesh_study::jobs::shape(
+    let out = args.out.clone().unwrap_or_else(|| {
+        let formation = args.gait.formation.as_deref().map(stem).unwrap_or("");
+        jobs::default_folder("shape", &[&gait.name, formation])
+    });
+    let s = jobs::shape(
         &formation,
         &gait,
         args.samples,
-        &out,
+        (&out, args.force),
         Provenance::of_this_process(),
     )?;
     if args.json {
-        println!("{}", serde_json::to_string(&s)?);
+        say!("{}", serde_json::to_string(&s)?);
         return Ok(());
     }
-    println!(
+    say!(
         "wormesh shape: {} on {}, {} instants of one cycle",
-        s.gait, s.formation, s.samples
+        s.gait,
+        s.formation,
+        s.samples
     );
-    println!(
+    say!(
         "  {} closure equations, {} free angles (passive rolls, soft yaw holds); least spring energy",
         s.closure_equations, s.free_angles
     );
-    println!(
+    say!(
         "  largest closure residual {:.3e} mm, {:.3e} deg ({})",
         s.residual_mm,
         s.residual_deg,
@@ -57,16 +65,16 @@ pub fn run(args: &Args) -> Result<()> {
             "no closed shape: best fit"
         }
     );
-    println!(
+    say!(
         "  largest passive hinge angle {:.3} deg, largest spring energy {:.4} mJ, up to {} iterations",
         s.max_passive_angle_deg, s.max_energy_mj, s.max_iterations
     );
     if s.max_passive_angle_deg > s.passive_range_deg {
-        println!(
+        say!(
             "  note: passive hinges reach {:.1} deg, beyond the formation's roll range of +/-{:.1} deg",
             s.max_passive_angle_deg, s.passive_range_deg
         );
     }
-    println!("  wrote {}", s.shape_csv);
+    say!("  wrote {}", s.shape_csv);
     Ok(())
 }

@@ -1,12 +1,15 @@
 //! `wormesh simulate`: the contact simulation of a gait (the shape-driven engine or the
 //! joint-level rapier engine).
 
+use crate::args::stem;
 use crate::args::{EngineArgs, GaitArgs};
 use crate::progress::{cancel, Bar};
-use anyhow::{bail, Result};
+use crate::say::say;
+use anyhow::Result;
 use std::path::PathBuf;
 use wormesh_export::summary::Provenance;
-use wormesh_study::jobs::{simulate, Simulate};
+use wormesh_study::jobs::{default_folder, simulate, Simulate};
+use wormesh_study::StudyError;
 
 /// Options of `wormesh simulate`.
 #[derive(Debug, clap::Args)]
@@ -21,16 +24,21 @@ pub struct Args {
     /// Wave cycles to simulate.
     #[arg(long, default_value_t = 5.0)]
     pub cycles: f64,
-    /// Cycles left out of the averages at the start.
-    #[arg(long, default_value_t = 1)]
-    pub skip_cycles: usize,
+    /// Cycles left out of the averages at the start, fewer than --cycles [default: 1, or
+    /// 0 for a run shorter than 2 cycles].
+    #[arg(long)]
+    pub skip_cycles: Option<usize>,
     /// Time step, s [default: period/200 shape, 0.5 ms shape-inertial, 1/60 s rapier,
     /// 1/240 s rapier-firmware].
     #[arg(long)]
     pub dt: Option<f64>,
-    /// Output directory [default: out/simulate/<gait>].
+    /// Output directory [default: out/simulate/<gait>, with the engine, formation and
+    /// terrain when they are not the defaults].
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Replace the results of another run in the output directory.
+    #[arg(long)]
+    pub force: bool,
     /// Print one JSON object instead of the text summary.
     #[arg(long)]
     pub json: bool,
@@ -41,10 +49,18 @@ pub fn run(args: &Args) -> Result<()> {
     let engine = args.engine.engine()?;
     let (formation, gait) = args.gait.load()?;
     let terrain = wormesh_study::inputs::terrain(args.terrain.as_deref())?;
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("out/simulate").join(&gait.name));
+    let out = args.out.clone().unwrap_or_else(|| {
+        let engine = args.engine.name();
+        default_folder(
+            "simulate",
+            &[
+                &gait.name,
+                if engine == "shape" { "" } else { engine },
+                args.gait.formation.as_deref().map(stem).unwrap_or(""),
+                args.terrain.as_deref().map(stem).unwrap_or(""),
+            ],
+        )
+    });
     let job = Simulate {
         formation,
         gait,
@@ -54,32 +70,41 @@ pub fn run(args: &Args) -> Result<()> {
         skip_cycles: args.skip_cycles,
         dt: args.dt,
         out,
+        force: args.force,
         provenance: Provenance::of_this_process(),
     };
     let done = simulate(&job, &Bar::new(args.json), &cancel())?;
     let s = &done.summary;
     let m = &s.motion;
     if args.json {
-        println!("{}", serde_json::to_string(s)?);
+        say!("{}", serde_json::to_string(s)?);
     } else {
         let (formation, gait) = (&job.formation, &job.gait);
-        println!(
-            "wormesh simulate: {} on {} ({}), {}",
-            gait.name, formation.name, gait.description, s.engine_label
+        say!(
+            "wormesh simulate: {} on {}, {}",
+            gait.name,
+            formation.name,
+            s.engine_label
         );
-        println!(
+        say!("  {}", wormesh_export::table::gait_line(formation, gait));
+        say!(
             "  {:.1} s simulated ({:.2} cycles, dt {:.4} s) in {:.2} s wall: {:.0}x real time",
-            s.sim_s, s.cycles_simulated, s.dt_s, s.wall_s, s.real_time_factor
+            s.sim_s,
+            s.cycles_simulated,
+            s.dt_s,
+            s.wall_s,
+            s.real_time_factor
         );
-        println!(
+        say!(
             "  mean body velocity over {} cycles (gait frame: y along the active chains)",
             m.cycles
         );
-        println!(
+        say!(
             "    v_x {:>9.4} mm/s (transverse)   v_y {:>9.4} mm/s (along)",
-            m.v_x_mm_s, m.v_y_mm_s
+            m.v_x_mm_s,
+            m.v_y_mm_s
         );
-        println!(
+        say!(
             "    heading {:.4} deg/s, {:.4} deg per cycle; turning radius {}",
             m.omega_deg_s,
             m.heading_deg_per_cycle,
@@ -92,8 +117,8 @@ pub fn run(args: &Args) -> Result<()> {
             .iter()
             .filter_map(|n| Some(format!("{n} {:.2}", s.per_cycle_displacement_mm.get(n)?)))
             .collect();
-        println!("  travel per cycle (mm): {}", travel.join(", "));
-        println!(
+        say!("  travel per cycle (mm): {}", travel.join(", "));
+        say!(
             "  contacts: {}-{} loaded, normal force {:.3}-{:.2} N, sinkage up to {:.3} mm, slip {} of body speed",
             s.loaded_contacts_range[0],
             s.loaded_contacts_range[1],
@@ -110,14 +135,14 @@ pub fn run(args: &Args) -> Result<()> {
             s.loop_gap_rms_mm,
             s.loop_gap_max_mm,
         ) {
-            println!(
+            say!(
                 "  joints: tracking {rms:.3} deg RMS ({max:.3} max) after the first cycle; loop welds gap {gap_rms:.3} mm RMS ({gap_max:.3} max)"
             );
         }
         if s.interrupted {
-            println!("  interrupted: the summary covers the finished cycles");
+            say!("  interrupted: the summary covers the finished cycles");
         }
-        println!(
+        say!(
             "  wrote {}, {}, {}",
             s.trajectory_csv,
             done.summary_json.display(),
@@ -125,11 +150,12 @@ pub fn run(args: &Args) -> Result<()> {
         );
     }
     if s.interrupted {
-        bail!(
-            "interrupted at t = {:.2} s; finished results kept in {}",
+        return Err(StudyError::Interrupted(format!(
+            "stopped at t = {:.2} s; finished results kept in {}",
             s.sim_s,
             job.out.display()
-        );
+        ))
+        .into());
     }
     Ok(())
 }

@@ -3,9 +3,12 @@
 
 use crate::args::EngineArgs;
 use crate::progress::{cancel, Bar};
-use anyhow::{bail, Result};
+use crate::say::say;
+use anyhow::Result;
 use std::path::PathBuf;
+use wormesh_export::summary::Provenance;
 use wormesh_study::sweep::{parse_param, sweep, Sweep};
+use wormesh_study::StudyError;
 
 /// Options of `wormesh sweep`.
 #[derive(Debug, clap::Args)]
@@ -29,9 +32,15 @@ pub struct Args {
     /// Wave cycles per gait (the first left out of the averages when there are more).
     #[arg(long, default_value_t = 5.0)]
     pub cycles: f64,
-    /// Output directory: sweep.csv and map.png / map.svg.
+    /// Output directory: sweep.csv, map.png / map.svg and run.json (the settings).
     #[arg(long, default_value = "out/sweep")]
     pub out: PathBuf,
+    /// Replace the results of another sweep (or command) in the output directory.
+    #[arg(long)]
+    pub force: bool,
+    /// Print one JSON object (files and counts) instead of the text.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Runs `wormesh sweep`.
@@ -50,45 +59,95 @@ pub fn run(args: &Args) -> Result<()> {
         source: args.engine.source()?,
         cycles: args.cycles,
         out: args.out.clone(),
+        force: args.force,
+        provenance: Provenance::of_this_process(),
     };
-    let total: usize = job.params.iter().map(|p| p.values.len()).product();
+    let sets: Vec<String> = args
+        .fixed
+        .iter()
+        .filter(|f| !f.starts_with("friction="))
+        .cloned()
+        .collect();
+    let period =
+        wormesh_study::inputs::formation_and_gait(args.formation.as_deref(), &args.gait, &sets)?
+            .1
+            .period();
+    let e = job.estimate(period)?;
     eprintln!(
-        "sweep: {total} gaits with the {} (the finished rows of an earlier run are kept)",
+        "sweep: {} gaits with the {}: about {:.0} s of simulated time, roughly {} of wall time on one thread, {:.1} MB of CSV",
+        e.gaits,
         job.source.label(),
+        e.simulated_s,
+        duration(e.wall_s),
+        e.csv_bytes / 1e6
     );
-    let r = sweep(&job, &Bar::new(false), &cancel())?;
+    let r = sweep(&job, &Bar::new(args.json), &cancel())?;
+    if let Some(line) = r.repaired {
+        eprintln!(
+            "sweep: dropped the torn last row (line {line}) of {}; it was run again",
+            r.csv.display()
+        );
+    }
     eprintln!(
         "sweep: {} done before, {} to run",
         r.done_before,
         r.total - r.done_before
     );
-    println!(
-        "wrote {} ({} of {} gaits{}{}){} in {:.1} s",
-        r.csv.display(),
-        r.rows.len(),
-        r.total,
-        if r.failed > 0 {
-            format!(", {} failed", r.failed)
-        } else {
-            String::new()
-        },
-        if r.interrupted {
-            ", interrupted: rerun to finish"
-        } else {
-            ""
-        },
-        r.plot
-            .as_ref()
-            .map(|p| format!(" and {}.png/.svg", p.display()))
-            .unwrap_or_default(),
-        start.elapsed().as_secs_f64()
-    );
-    if r.interrupted {
-        bail!(
-            "interrupted; {} finished rows kept in {}",
+    if args.json {
+        say!(
+            "{}",
+            serde_json::json!({
+                "csv": r.csv.display().to_string(),
+                "map": r.plot.as_ref().map(|p| p.with_extension("png").display().to_string()),
+                "gaits": r.total,
+                "rows": r.rows.len(),
+                "done_before": r.done_before,
+                "failed": r.failed,
+                "interrupted": r.interrupted,
+                "repaired_line": r.repaired,
+            })
+        );
+    } else {
+        say!(
+            "wrote {} ({} of {} gaits{}{}){} in {:.1} s",
+            r.csv.display(),
             r.rows.len(),
-            r.csv.display()
+            r.total,
+            if r.failed > 0 {
+                format!(", {} failed", r.failed)
+            } else {
+                String::new()
+            },
+            if r.interrupted {
+                ", interrupted: rerun to finish"
+            } else {
+                ""
+            },
+            r.plot
+                .as_ref()
+                .map(|p| format!(" and {}.png/.svg", p.display()))
+                .unwrap_or_default(),
+            start.elapsed().as_secs_f64()
         );
     }
+    if r.interrupted {
+        return Err(StudyError::Interrupted(format!(
+            "{} finished rows kept in {}",
+            r.rows.len(),
+            r.csv.display()
+        ))
+        .into());
+    }
     Ok(())
+}
+
+/// A duration in words (`40 s`, `3.5 min`, `2.1 h`).
+fn duration(s: f64) -> String {
+    if s < 90.0 {
+        format!("{s:.0} s")
+    } else if s < 5400.0 {
+        format!("{:.1} min", s / 60.0)
+    } else {
+        format!("{:.1} h", s / 3600.0)
+    }
 }

@@ -57,6 +57,9 @@ pub struct Formation {
     cells: Vec<Cell>,
     jms: Vec<JointModule>,
     chains: Vec<Chain>,
+    /// The flat centre of mass (m) and the (spacing, CM mass, JM mass) it was computed
+    /// for: [`Formation::flat_position`] in O(1) unless the morphology changed since.
+    com: ([f64; 3], [f64; 2]),
 }
 
 /// Named formations: `imc` (the default) and `wormesh2-prototype` (as calibrated by
@@ -77,8 +80,7 @@ impl Formation {
             .find(|p| p.0 == name)
             .map(|p| p.1)
             .ok_or_else(|| {
-                let names: Vec<&str> = PRESETS.iter().map(|p| p.0).collect();
-                SpecError::unknown("formation preset", "formation", name, &names)
+                SpecError::unknown("formation preset", "formation", name, &Self::preset_names())
             })?;
         Self::from_toml(text)
     }
@@ -86,6 +88,19 @@ impl Formation {
     /// Whether `name` is one of [`PRESETS`].
     pub fn is_preset(name: &str) -> bool {
         PRESETS.iter().any(|p| p.0 == name)
+    }
+
+    /// The names of the [`PRESETS`] (`imc`, `wormesh2-prototype`).
+    pub fn preset_names() -> Vec<&'static str> {
+        PRESETS.iter().map(|p| p.0).collect()
+    }
+
+    /// The error for a `--formation` NAME that is neither a preset nor a file that exists
+    /// (the reader of files calls it): names the value and lists the presets.
+    pub fn neither_preset_nor_file(name: &str) -> SpecError {
+        let mut expected = Self::preset_names();
+        expected.push("or the path of a formation TOML file that exists");
+        SpecError::unknown("formation preset or file", "--formation", name, &expected)
     }
 
     /// The 3x3 isotropic module composition (IMC) with the default morphology.
@@ -106,8 +121,9 @@ impl Formation {
             .into_iter()
             .map(|(i, j)| Cell { i, j })
             .collect();
-        check_connected(&cells)?;
+        check_connected(&cells, spec.cells_field())?;
         let (jms, chains) = chains::build(&cells);
+        let com = (com_key(&morphology), flat_com(&cells, &jms, &morphology));
         let name = spec.name.clone().unwrap_or_else(|| {
             let rows = cells.iter().map(|c| c.i).max().unwrap_or(0);
             let cols = cells.iter().map(|c| c.j).max().unwrap_or(0);
@@ -127,6 +143,7 @@ impl Formation {
             cells,
             jms,
             chains,
+            com,
         })
     }
 
@@ -171,22 +188,11 @@ impl Formation {
 
     /// Centre of mass of the flat mesh in grid coordinates scaled by the spacing, m.
     fn flat_com(&self) -> [f64; 2] {
-        let s = self.morphology.spacing();
-        let (mc, mj) = (self.morphology.cm_mass, self.morphology.jm_mass);
-        let mut sum = [0.0; 2];
-        let mut mass = 0.0;
-        for c in &self.cells {
-            sum[0] += mc * c.j as f64 * s;
-            sum[1] += mc * c.i as f64 * s;
-            mass += mc;
+        if self.com.0 == com_key(&self.morphology) {
+            self.com.1
+        } else {
+            flat_com(&self.cells, &self.jms, &self.morphology)
         }
-        for m in &self.jms {
-            let (a, b) = (self.cells[m.from], self.cells[m.to]);
-            sum[0] += mj * 0.5 * (a.j + b.j) as f64 * s;
-            sum[1] += mj * 0.5 * (a.i + b.i) as f64 * s;
-            mass += mj;
-        }
-        [sum[0] / mass, sum[1] / mass]
     }
 
     /// The CM nearest the flat mesh's centre of mass (the root of the spanning tree).
@@ -242,7 +248,31 @@ impl Formation {
     }
 }
 
-fn check_connected(cells: &[Cell]) -> Result<(), SpecError> {
+fn com_key(m: &Morphology) -> [f64; 3] {
+    [m.spacing(), m.cm_mass, m.jm_mass]
+}
+
+/// Centre of mass of the flat mesh in grid coordinates scaled by the spacing, m.
+fn flat_com(cells: &[Cell], jms: &[JointModule], m: &Morphology) -> [f64; 2] {
+    let s = m.spacing();
+    let (mc, mj) = (m.cm_mass, m.jm_mass);
+    let mut sum = [0.0; 2];
+    let mut mass = 0.0;
+    for c in cells {
+        sum[0] += mc * c.j as f64 * s;
+        sum[1] += mc * c.i as f64 * s;
+        mass += mc;
+    }
+    for jm in jms {
+        let (a, b) = (cells[jm.from], cells[jm.to]);
+        sum[0] += mj * 0.5 * (a.j + b.j) as f64 * s;
+        sum[1] += mj * 0.5 * (a.i + b.i) as f64 * s;
+        mass += mj;
+    }
+    [sum[0] / mass, sum[1] / mass]
+}
+
+fn check_connected(cells: &[Cell], field: &str) -> Result<(), SpecError> {
     let index: BTreeMap<(usize, usize), usize> = cells
         .iter()
         .enumerate()
@@ -271,6 +301,7 @@ fn check_connected(cells: &[Cell]) -> Result<(), SpecError> {
     match seen.iter().position(|s| !s) {
         None => Ok(()),
         Some(n) => Err(SpecError::Disconnected {
+            field: field.into(),
             cell: cells[n].name(),
             root: cells[0].name(),
         }),
@@ -299,6 +330,32 @@ mod tests {
             .to_string();
         assert!(
             err.contains("not connected") && err.contains("M33"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn a_disconnected_layout_is_reported_as_a_layout_problem() {
+        // Today the error said "`cells` is not connected" for a layout.
+        let err = Formation::from_toml("layout = \"\"\"\n##.\n...\n.##\n\"\"\"\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("`layout` is not connected") && err.contains("M32"),
+            "{err}"
+        );
+        assert!(!err.contains("`cells`"), "{err}");
+    }
+
+    #[test]
+    fn a_formation_name_neither_file_nor_preset_lists_the_presets() {
+        assert_eq!(Formation::preset_names(), vec!["imc", "wormesh2-prototype"]);
+        let err = Formation::neither_preset_nor_file("mesh.tmol").to_string();
+        assert!(
+            err.contains("`mesh.tmol`")
+                && err.contains("`--formation`")
+                && err.contains("imc, wormesh2-prototype")
+                && err.contains("file"),
             "{err}"
         );
     }

@@ -32,9 +32,9 @@ pub const DEFAULT_YAW_HOLD_STIFFNESS: f64 = 0.5;
 /// The formation spec as written in TOML. Every field is optional.
 ///
 /// The CMs are given by `rows` x `columns` (a full grid), by `layout` (a picture, one
-/// line per row i, `#` or `M` a CM, `.` an empty place), or by `cells` (a list of
-/// `[i, j]`, 1-based, i along Y_b, j along X_b). With none of them: the 3x3 isotropic
-/// module composition.
+/// line per row i, `#` a CM, `.` an empty place), or by `cells` (a list of `[i, j]`,
+/// 1-based, i along Y_b, j along X_b, each CM once). With none of them: the 3x3
+/// isotropic module composition.
 #[derive(Debug, Clone, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FormationSpec {
@@ -112,11 +112,23 @@ impl Default for Morphology {
 
 impl FormationSpec {
     /// Parses a formation spec from TOML text.
+    ///
+    /// A syntax error, an unknown field (with the allowed ones) or a value of the wrong
+    /// type is an error at its line ([`crate::error::parse_toml`]).
     pub fn from_toml(text: &str) -> Result<Self, SpecError> {
-        toml::from_str(text).map_err(|e| SpecError::Toml {
-            what: "formation spec".into(),
-            message: e.to_string(),
-        })
+        crate::error::parse_toml("formation spec", text)
+    }
+
+    /// The field that lists the CMs: `layout`, `cells` or `rows`/`columns` (also when
+    /// none is given: the default grid).
+    pub fn cells_field(&self) -> &'static str {
+        if self.layout.is_some() {
+            "layout"
+        } else if self.cells.is_some() {
+            "cells"
+        } else {
+            "rows/columns"
+        }
     }
 
     /// The validated morphology, SI.
@@ -231,22 +243,37 @@ impl FormationSpec {
                 .map(str::trim)
                 .filter(|l| !l.is_empty())
                 .collect();
+            if lines.len() as i64 > MAX {
+                return Err(SpecError::out_of_range(
+                    "layout",
+                    format!("{} rows", lines.len()),
+                    format!("at most {MAX} rows"),
+                ));
+            }
             for (r, line) in lines.iter().enumerate() {
                 for (c, ch) in line.chars().enumerate() {
                     match ch {
-                        '#' | 'M' | 'm' | 'o' | 'x' | 'X' => cells.push((r + 1, c + 1)),
-                        '.' | '_' | ' ' | '-' => {}
+                        '#' => cells.push((r + 1, c + 1)),
+                        '.' => {}
                         other => {
                             return Err(SpecError::invalid(
                                 "layout",
                                 format!("{other} (row {}, column {})", r + 1, c + 1),
-                                "`#` for a CM and `.` for an empty place",
+                                "`#` for a CM and `.` for an empty place, nothing else",
                             ))
                         }
+                    }
+                    if c as i64 >= MAX {
+                        return Err(SpecError::out_of_range(
+                            "layout",
+                            format!("{} columns in row {}", line.chars().count(), r + 1),
+                            format!("at most {MAX} columns"),
+                        ));
                     }
                 }
             }
         } else if let Some(list) = &self.cells {
+            let mut seen = std::collections::BTreeMap::new();
             for (n, [i, j]) in list.iter().enumerate() {
                 for (name, v) in [("i", i), ("j", j)] {
                     if !(1..=MAX).contains(v) {
@@ -257,7 +284,17 @@ impl FormationSpec {
                         ));
                     }
                 }
-                cells.push((*i as usize, *j as usize));
+                let cell = (*i as usize, *j as usize);
+                if let Some(first) = seen.insert(cell, n) {
+                    return Err(SpecError::invalid(
+                        format!("cells[{n}]"),
+                        format!("[{i}, {j}]"),
+                        format!(
+                            "each CM listed once: [{i}, {j}] is already `cells[{first}]` (counted from 0)"
+                        ),
+                    ));
+                }
+                cells.push(cell);
             }
         } else {
             let rows = self.rows.unwrap_or(3);
@@ -278,10 +315,9 @@ impl FormationSpec {
             }
         }
         cells.sort_unstable();
-        cells.dedup();
         if cells.len() < 2 {
             return Err(SpecError::out_of_range(
-                "cells",
+                self.cells_field(),
                 format!("{} CM(s)", cells.len()),
                 "at least 2 CMs joined by a JM",
             ));
@@ -320,6 +356,49 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(err.contains("rowz"), "{err}");
+    }
+
+    #[test]
+    fn duplicate_cells_are_an_error_naming_the_entry() {
+        // Today the duplicate was merged silently.
+        let spec = FormationSpec::from_toml("cells = [[1, 1], [1, 2], [1, 3], [1, 2]]").unwrap();
+        let err = spec.cell_positions().unwrap_err().to_string();
+        assert!(
+            err.contains("`cells[3]`") && err.contains("[1, 2]") && err.contains("cells[1]"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn layout_accepts_only_hash_and_dot() {
+        // Today M, m, o, x, X, _, space and - were taken too.
+        for ch in ['M', 'm', 'o', 'x', 'X', '_', ' ', '-'] {
+            let text = format!("layout = \"\"\"\n#{ch}#\n###\n\"\"\"");
+            let spec = FormationSpec::from_toml(&text).unwrap();
+            let err = spec.cell_positions().unwrap_err().to_string();
+            assert!(
+                err.contains("`layout`") && err.contains("row 1, column 2") && err.contains("`#`"),
+                "{ch:?}: {err}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_wrong_type_names_the_formation_field_and_line() {
+        let err = FormationSpec::from_toml("rows = 2\ncm_size_mm = \"80\"\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("`cm_size_mm`") && err.contains("line 2"),
+            "{err}"
+        );
+        let err = FormationSpec::from_toml("rows = 2\ncolumnz = 3\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("line 2") && err.contains("`columnz`") && err.contains("`columns`"),
+            "{err}"
+        );
     }
 
     #[test]

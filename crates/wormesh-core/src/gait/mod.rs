@@ -10,13 +10,19 @@ pub mod presets;
 mod spec;
 mod wave;
 
-pub use mechanism::{Mechanism, MotorWave, GEAR_RATIO};
+pub use mechanism::{Mechanism, MotorWave, YawLead, GEAR_RATIO};
 pub use spec::{AmplitudeSpec, AngleValue, GaitSpec, SETTABLE};
 pub use wave::Wave;
 
 use crate::error::SpecError;
 use crate::formation::{Direction, Formation};
 use std::f64::consts::{PI, TAU};
+
+/// The smallest temporal frequency w, rad/s: a period of 73 days (a smaller, subnormal w
+/// made the period infinite).
+pub const MIN_W: f64 = 1e-6;
+/// The largest temporal frequency w, rad/s.
+pub const MAX_W: f64 = 100.0;
 
 /// The basis a gait states its amplitudes in (docs/model.md, "2. The gait").
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -88,6 +94,8 @@ pub struct Gait {
     pub sigma: f64,
     waves: Vec<Option<Wave>>,
     deltas: Vec<Option<f64>>,
+    /// The JMs' names (`Mjy1`), for the errors of the motor level.
+    jm_names: Vec<String>,
 }
 
 fn wrap(a: f64) -> f64 {
@@ -112,11 +120,15 @@ impl Gait {
                 .radians(field)
         };
         let w = required(&spec.w, "w")?;
-        if !(w > 0.0 && w <= 100.0) {
+        if !(MIN_W..=MAX_W).contains(&w) {
             return Err(SpecError::out_of_range(
                 "w",
                 w,
-                "a temporal frequency in (0, 100] rad/s",
+                format!(
+                    "a temporal frequency in [{MIN_W:e}, {MAX_W}] rad/s (a period of at most \
+                     {:.0} days)",
+                    TAU / MIN_W / 86_400.0
+                ),
             ));
         }
         let beta = wrap(required(&spec.beta, "beta")?);
@@ -162,13 +174,29 @@ impl Gait {
             None => Mechanism::Linear,
             Some(m) => Mechanism::parse("mechanism", m)?,
         };
+        if !formation.jms().iter().any(|m| m.direction == active) {
+            let other = active.other();
+            return Err(SpecError::out_of_range(
+                "active",
+                format!("\"{}\"", active.letter()),
+                format!(
+                    "a direction with JMs: formation `{}` has no JM along {}_b, only along {}_b \
+                     (`active = \"{}\"`)",
+                    formation.name,
+                    active.letter().to_ascii_uppercase(),
+                    other.letter().to_ascii_uppercase(),
+                    other.letter(),
+                ),
+            ));
+        }
+        let positions: std::collections::BTreeSet<usize> = formation
+            .jms()
+            .iter()
+            .filter(|m| m.direction == active)
+            .map(|m| m.position)
+            .collect();
         for key in spec.jm.keys() {
-            let known_position = key.parse::<usize>().ok().filter(|p| {
-                formation
-                    .jms()
-                    .iter()
-                    .any(|m| m.direction == active && m.position == *p)
-            });
+            let known_position = key.parse::<usize>().ok().filter(|p| positions.contains(p));
             let known_jm = formation
                 .jm_by_name(key)
                 .filter(|m| m.direction == active)
@@ -180,12 +208,18 @@ impl Gait {
                     .filter(|m| m.direction == active)
                     .map(|m| m.name.clone())
                     .collect();
-                let refs: Vec<&str> = names.iter().map(String::as_str).collect();
-                let mut expected = vec!["a position along the chains (1, 2, ...)"];
-                expected.extend(refs);
+                let list: Vec<String> = positions.iter().map(usize::to_string).collect();
+                let positions = format!(
+                    "a position along the {}-chains of formation `{}` ({})",
+                    active.letter().to_ascii_uppercase(),
+                    formation.name,
+                    list.join(", ")
+                );
+                let mut expected = vec![positions.as_str()];
+                expected.extend(names.iter().map(String::as_str));
                 return Err(SpecError::unknown(
                     "active JM or position",
-                    "jm",
+                    format!("jm.{key}"),
                     key,
                     &expected,
                 ));
@@ -315,6 +349,7 @@ impl Gait {
             sigma,
             waves,
             deltas,
+            jm_names: formation.jms().iter().map(|m| m.name.clone()).collect(),
         })
     }
 
@@ -366,10 +401,17 @@ impl Gait {
             && self.deltas == other.deltas
     }
 
-    /// The motor-level wave of JM `jm`: per-JM amplitudes through the gait's mechanism.
-    /// `None` for inactive JMs and for waves the mechanism cannot make (linear: A_h > A_v).
-    pub fn motor_wave(&self, jm: usize) -> Option<MotorWave> {
-        let w = self.wave(jm)?;
+    /// The motor-level wave of JM `jm`: per-JM amplitudes through the gait's mechanism,
+    /// the sign of Delta from sigma ([`YawLead`]). `Ok(None)` only for inactive JMs.
+    ///
+    /// An error when the mechanism cannot make the JM's wave: a sigma other than 0.5 pi
+    /// and 1.5 pi (naming `sigma`), or with the linear mechanism A_h > A_v (naming the JM,
+    /// its A_h and A_v, and the most the mechanism makes).
+    pub fn motor_wave(&self, jm: usize) -> Result<Option<MotorWave>, SpecError> {
+        let Some(w) = self.wave(jm) else {
+            return Ok(None);
+        };
+        let lead = YawLead::of_sigma(self.sigma)?;
         let (a_v, a_h) = (2.0 * w.a_v, 2.0 * w.a_h);
         match self.delta(jm) {
             // Keep the Delta the gait was written with (exact, not re-derived).
@@ -378,19 +420,50 @@ impl Gait {
                     Mechanism::Linear => a_v,
                     Mechanism::Ideal => a_v.hypot(a_h),
                 };
-                Some(MotorWave {
-                    a_m: a * GEAR_RATIO,
-                    delta: d,
-                    psi: w.phase - 0.5 * d,
-                })
+                Ok(Some(MotorWave::new(a, d, w.phase, lead)))
             }
-            None => MotorWave::for_joint(self.mechanism, a_v, a_h, w.phase),
+            None => MotorWave::for_wave(self.mechanism, a_v, a_h, w.phase, lead)
+                .map(Some)
+                .ok_or_else(|| self.beyond_mechanism(jm, w)),
         }
     }
 
-    /// Motor angle targets (phi_1, phi_2) of JM `jm` at time `t` s, rad.
-    pub fn motor_targets(&self, jm: usize, t: f64) -> Option<(f64, f64)> {
-        self.motor_wave(jm).map(|m| m.targets(self.w, t))
+    /// The error of a JM whose A_h the (linear) mechanism cannot make.
+    fn beyond_mechanism(&self, jm: usize, w: &Wave) -> SpecError {
+        let name = self.jm_names.get(jm).map(String::as_str).unwrap_or("?");
+        let shown = |a: f64| {
+            format!(
+                "{} ({:.2} deg per joint)",
+                crate::angle::format_pi(self.basis.from_joint(a)),
+                a.to_degrees()
+            )
+        };
+        SpecError::out_of_range(
+            format!("{name}.A_h"),
+            format!("{} with A_v = {}", shown(w.a_h), shown(w.a_v)),
+            format!(
+                "at most A_h = A_v = {} at the motor level with the {} mechanism \
+                 (A_h = Delta A_v / (pi/2), Delta <= pi/2): lower A_h, raise A_v, or use \
+                 `mechanism = \"ideal\"` (A = hypot(A_v, A_h), Delta = 2 atan2(A_h, A_v), any A_h)",
+                shown(w.a_v),
+                self.mechanism.name(),
+            ),
+        )
+    }
+
+    /// Motor angle targets (phi_1, phi_2) of JM `jm` at time `t` s, rad; `Ok(None)` for
+    /// inactive JMs, an error as [`Gait::motor_wave`].
+    pub fn motor_targets(&self, jm: usize, t: f64) -> Result<Option<(f64, f64)>, SpecError> {
+        Ok(self.motor_wave(jm)?.map(|m| m.targets(self.w, t)))
+    }
+
+    /// Whether every active JM has a motor wave ([`Gait::motor_wave`]): the check before
+    /// anything runs at the motor level (the CAN frames, the firmware drive, motor columns).
+    pub fn check_motor_level(&self) -> Result<(), SpecError> {
+        for jm in 0..self.waves.len() {
+            self.motor_wave(jm)?;
+        }
+        Ok(())
     }
 }
 
@@ -443,8 +516,168 @@ mod tests {
         assert!((g.wave(first).unwrap().a_h - 0.096 * PI).abs() < 1e-12);
         assert!((g.wave(second).unwrap().a_h - 0.024 * PI).abs() < 1e-12);
         assert!((g.wave(first).unwrap().a_v - 0.12 * PI).abs() < 1e-12);
-        let m = g.motor_wave(first).unwrap();
+        let m = g.motor_wave(first).unwrap().unwrap();
         assert!((m.a_m - 4.8 * 0.24 * PI).abs() < 1e-12 && (m.delta - 0.4 * PI).abs() < 1e-12);
+    }
+
+    fn gait(preset: &str, sets: &[&str], f: &Formation) -> Result<Gait, SpecError> {
+        let mut s = presets::spec("gait", preset).unwrap();
+        for set in sets {
+            s.set(set).unwrap();
+        }
+        Gait::resolve(&s, f)
+    }
+
+    /// The ideal differential of the motor targets against Eq. 1, per JM: the largest
+    /// difference of pitch and yaw over a cycle.
+    fn ideal_differential_error(g: &Gait) -> f64 {
+        let mut worst: f64 = 0.0;
+        for k in 0..g.waves.len() {
+            let Some(w) = g.wave(k) else { continue };
+            for i in 0..40 {
+                let t = g.period() * i as f64 / 40.0;
+                let (p1, p2) = g.motor_targets(k, t).unwrap().unwrap();
+                let (pitch, yaw) = MotorWave::ideal_joint_angles(p1, p2);
+                let (want_p, want_y) = w.angles(g.w, g.sigma, t);
+                worst = worst
+                    .max((pitch - 2.0 * want_p).abs())
+                    .max((yaw - 2.0 * want_y).abs());
+            }
+        }
+        worst
+    }
+
+    #[test]
+    fn ideal_motor_targets_give_the_gait_wave_with_sigma_half_pi() {
+        let f = imc();
+        for preset in ["table3", "table4", "fig9a"] {
+            let g = gait(preset, &["mechanism=ideal"], &f).unwrap();
+            assert!(ideal_differential_error(&g) < 1e-12, "{preset}");
+        }
+    }
+
+    #[test]
+    fn ideal_motor_targets_give_the_gait_wave_with_sigma_three_halves_pi() {
+        // Today the motor path ignored sigma: 1.5 pi sent the frames of 0.5 pi.
+        let f = imc();
+        for preset in ["table3", "table4", "fig9a"] {
+            let g = gait(preset, &["mechanism=ideal", "sigma=1.5pi"], &f).unwrap();
+            assert!(ideal_differential_error(&g) < 1e-12, "{preset}");
+            let half = gait(preset, &["mechanism=ideal"], &f).unwrap();
+            for k in 0..g.waves.len() {
+                if let (Some(a), Some(b)) = (g.motor_wave(k).unwrap(), half.motor_wave(k).unwrap())
+                {
+                    assert!((a.delta + b.delta).abs() < 1e-15, "Delta negated");
+                    assert_eq!(a.a_m, b.a_m);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn linear_motor_waves_lead_the_yaw_by_sigma() {
+        // The linear mechanism's amplitudes are not the ideal differential's, but the yaw
+        // of its motor wave has the gait's phase sigma for both sigmas.
+        let f = imc();
+        for sigma in [0.5 * PI, 1.5 * PI] {
+            let g = gait("table3", &[&format!("sigma={sigma}")], &f).unwrap();
+            for k in (0..g.waves.len()).filter(|&k| g.wave(k).is_some()) {
+                let w = g.wave(k).unwrap();
+                let mut dot = 0.0;
+                let mut norm = (0.0, 0.0);
+                for i in 0..64 {
+                    let t = g.period() * i as f64 / 64.0;
+                    let (p1, p2) = g.motor_targets(k, t).unwrap().unwrap();
+                    let yaw = MotorWave::ideal_joint_angles(p1, p2).1;
+                    let want = (g.w * t + w.phase + sigma).sin();
+                    dot += yaw * want;
+                    norm.0 += yaw * yaw;
+                    norm.1 += want * want;
+                }
+                let correlation = dot / (norm.0 * norm.1).sqrt();
+                assert!(
+                    (correlation - 1.0).abs() < 1e-9,
+                    "sigma {sigma}: {correlation}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn any_other_sigma_is_a_motor_level_error() {
+        let f = imc();
+        let g = gait("table3", &["sigma=0.25pi"], &f).unwrap();
+        let err = g.check_motor_level().unwrap_err().to_string();
+        assert!(
+            err.contains("`sigma`") && err.contains("0.25pi") && err.contains("0.5pi or 1.5pi"),
+            "{err}"
+        );
+        // The joint level is fine.
+        assert!(g
+            .wave(f.jms().iter().position(|m| m.name == "Mjx1").unwrap())
+            .is_some());
+    }
+
+    #[test]
+    fn a_h_above_a_v_with_the_linear_mechanism_is_a_motor_level_error() {
+        // Today: `None`, which the CAN frames sent as a_m = 0 for every JM.
+        let f = imc();
+        let g = gait("fig9a", &["A_h=5deg"], &f).unwrap();
+        let err = g.check_motor_level().unwrap_err().to_string();
+        assert!(
+            err.contains("`Mjy1.A_h`")
+                && err.contains("5.00 deg per joint")
+                && err.contains("A_v = pi/40 (4.50 deg per joint)")
+                && err.contains("at most A_h = A_v")
+                && err.contains("mechanism = \"ideal\""),
+            "{err}"
+        );
+        let k = f.jms().iter().position(|m| m.name == "Mjy1").unwrap();
+        assert!(g.motor_wave(k).is_err() && g.motor_targets(k, 1.0).is_err());
+        // Inactive JMs have no motor wave and no error.
+        let x = f.jms().iter().position(|m| m.name == "Mjx1").unwrap();
+        assert_eq!(g.motor_wave(x), Ok(None));
+        // The ideal mechanism makes it.
+        let g = gait("fig9a", &["A_h=5deg", "mechanism=ideal"], &f).unwrap();
+        assert!(g.check_motor_level().is_ok());
+        assert!(ideal_differential_error(&g) < 1e-12);
+    }
+
+    #[test]
+    fn a_tiny_w_is_an_error_not_an_infinite_period() {
+        // Found by tests/fuzz_specs.rs: w = 1e-320 gave period = inf and NaN positions.
+        let f = imc();
+        let s = GaitSpec::from_toml("preset = \"fig9a\"\nw = 1e-320").unwrap();
+        let err = Gait::resolve(&s, &f).unwrap_err().to_string();
+        assert!(
+            err.contains("`w`") && err.contains("[1e-6, 100] rad/s"),
+            "{err}"
+        );
+        assert!(gait("fig9a", &["w=1e-6"], &f).unwrap().period().is_finite());
+    }
+
+    #[test]
+    fn a_formation_without_active_jms_is_an_error_naming_active() {
+        // Today: v_x NaN in `predict` and trajectory.csv.
+        let f = Formation::from_toml("rows = 1\ncolumns = 3").unwrap();
+        let err = gait("fig9a", &[], &f).unwrap_err().to_string();
+        assert!(
+            err.contains("`active`") && err.contains("\"y\"") && err.contains("active = \"x\""),
+            "{err}"
+        );
+        assert!(gait("fig9a", &["active=x"], &f).is_ok());
+    }
+
+    #[test]
+    fn a_position_the_chains_do_not_have_lists_the_ones_they_have() {
+        // Today: "unknown ... `2` ...: expected one of a position along the chains (1, 2, ...)".
+        let f = Formation::from_toml("rows = 2\ncolumns = 4").unwrap();
+        let s = GaitSpec::from_toml("preset = \"fig9a\"\n[jm.2]\nA_h = \"pi/64\"").unwrap();
+        let err = Gait::resolve(&s, &f).unwrap_err().to_string();
+        assert!(
+            err.contains("`jm.2`") && err.contains("(1)") && !err.contains("1, 2"),
+            "{err}"
+        );
     }
 
     #[test]

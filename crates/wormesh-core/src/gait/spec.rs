@@ -10,13 +10,42 @@ use serde::Deserialize;
 use std::collections::BTreeMap;
 
 /// An angle as written: a number (radians) or an expression.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(untagged)]
+///
+/// In TOML a number or a string; anything else (`w = true`) is an error that says what
+/// an angle is (and [`GaitSpec::from_toml`] names the field and the line).
+#[derive(Debug, Clone, PartialEq)]
 pub enum AngleValue {
     /// Radians.
     Number(f64),
     /// An expression such as `0.5pi`.
     Text(String),
+}
+
+impl<'de> Deserialize<'de> for AngleValue {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Visitor;
+        impl serde::de::Visitor<'_> for Visitor {
+            type Value = AngleValue;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str(
+                    "an angle: a number in radians or a string such as \"0.5pi\", \"pi/60\", \"30deg\"",
+                )
+            }
+            fn visit_f64<E>(self, v: f64) -> Result<AngleValue, E> {
+                Ok(AngleValue::Number(v))
+            }
+            fn visit_i64<E>(self, v: i64) -> Result<AngleValue, E> {
+                Ok(AngleValue::Number(v as f64))
+            }
+            fn visit_u64<E>(self, v: u64) -> Result<AngleValue, E> {
+                Ok(AngleValue::Number(v as f64))
+            }
+            fn visit_str<E>(self, v: &str) -> Result<AngleValue, E> {
+                Ok(AngleValue::Text(v.to_string()))
+            }
+        }
+        d.deserialize_any(Visitor)
+    }
 }
 
 impl AngleValue {
@@ -69,7 +98,7 @@ impl AmplitudeSpec {
 
 /// A gait spec as written in TOML. Every field is optional; `preset` names a base.
 #[derive(Debug, Clone, Default, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(from = "RawGaitSpec")]
 pub struct GaitSpec {
     /// A preset to start from (see [`super::presets`]).
     pub preset: Option<String>,
@@ -89,12 +118,56 @@ pub struct GaitSpec {
     pub beta: Option<AngleValue>,
     /// Phase difference sigma between the vertical and horizontal waves, rad.
     pub sigma: Option<AngleValue>,
-    /// Amplitudes of every active JM.
-    #[serde(flatten)]
+    /// Amplitudes of every active JM (the top-level `A_v`, `A_h`, `Delta`).
     pub all: AmplitudeSpec,
     /// Amplitudes by position along the chains (`"1"`, `"2"`) or by JM name (`"Mjy3"`).
-    #[serde(default)]
     pub jm: BTreeMap<String, AmplitudeSpec>,
+}
+
+/// The TOML form of [`GaitSpec`]: every field explicit (no `#[serde(flatten)]`, which
+/// loses the line of an unknown key and the list of the allowed ones).
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawGaitSpec {
+    preset: Option<String>,
+    name: Option<String>,
+    description: Option<String>,
+    basis: Option<String>,
+    active: Option<String>,
+    mechanism: Option<String>,
+    w: Option<AngleValue>,
+    beta: Option<AngleValue>,
+    sigma: Option<AngleValue>,
+    #[serde(rename = "A_v")]
+    a_v: Option<AngleValue>,
+    #[serde(rename = "A_h")]
+    a_h: Option<AngleValue>,
+    #[serde(rename = "Delta")]
+    delta: Option<AngleValue>,
+    #[serde(default)]
+    jm: BTreeMap<String, AmplitudeSpec>,
+}
+
+impl From<RawGaitSpec> for GaitSpec {
+    fn from(r: RawGaitSpec) -> Self {
+        Self {
+            preset: r.preset,
+            name: r.name,
+            description: r.description,
+            basis: r.basis,
+            active: r.active,
+            mechanism: r.mechanism,
+            w: r.w,
+            beta: r.beta,
+            sigma: r.sigma,
+            all: AmplitudeSpec {
+                a_v: r.a_v,
+                a_h: r.a_h,
+                delta: r.delta,
+            },
+            jm: r.jm,
+        }
+    }
 }
 
 /// The names `--set` takes, for error messages.
@@ -119,11 +192,11 @@ pub const SETTABLE: &[&str] = &[
 
 impl GaitSpec {
     /// Parses a gait spec from TOML text.
+    ///
+    /// A syntax error, an unknown field (with the allowed ones) or a value of the wrong
+    /// type is an error at its line ([`crate::error::parse_toml`]).
     pub fn from_toml(text: &str) -> Result<Self, SpecError> {
-        toml::from_str(text).map_err(|e| SpecError::Toml {
-            what: "gait spec".into(),
-            message: e.to_string(),
-        })
+        crate::error::parse_toml("gait spec", text)
     }
 
     /// Lays `other` over `self` (values set in `other` win).
@@ -222,6 +295,60 @@ mod tests {
         let err = g.set("beta=fast").unwrap_err().to_string();
         assert!(err.contains("beta") && err.contains("fast"), "{err}");
         assert!(g.set("beta").is_err());
+    }
+
+    #[test]
+    fn a_gait_file_typo_gets_its_line_and_the_allowed_fields() {
+        // Today (flattened struct): line 1, column 1 and no list of fields.
+        let err = GaitSpec::from_toml("preset = \"fig9a\"\n\nbeeta = 1\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("line 3") && err.contains("`beeta`") && err.contains("`beta`"),
+            "{err}"
+        );
+        for field in ["A_v", "A_h", "Delta", "sigma", "jm", "preset", "mechanism"] {
+            assert!(err.contains(&format!("`{field}`")), "{field}: {err}");
+        }
+        let err = GaitSpec::from_toml("w = 1\n[jm.2]\nA_hh = 0.1\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("line 3")
+                && err.contains("`[jm.2]`")
+                && err.contains("`A_hh`")
+                && err.contains("`A_h`"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn a_boolean_angle_names_its_field() {
+        // Today: "data did not match any variant of untagged enum AngleValue".
+        let err = GaitSpec::from_toml("w = true\n").unwrap_err().to_string();
+        assert!(
+            err.contains("`w`") && err.contains("line 1") && err.contains("an angle"),
+            "{err}"
+        );
+        assert!(!err.contains("untagged"), "{err}");
+        let err = GaitSpec::from_toml("w = 1\n[jm.1]\nA_v = [1]\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("`jm.1.A_v`") && err.contains("line 3"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn malformed_gait_toml_says_so_with_its_line() {
+        let err = GaitSpec::from_toml("w = 1\nbeta = = 1\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("malformed TOML") && err.contains("line 2"),
+            "{err}"
+        );
     }
 
     #[test]

@@ -33,12 +33,25 @@ pub struct Geometry {
 }
 
 /// Eq. 9: the twist from the side velocities.
+///
+/// a + b is the mean length of the active chains (at least one CM spacing) for every
+/// gait [`crate::Gait::resolve`] accepts. Without an active chain (a + b = 0, or not a
+/// finite positive number) v_x and omega are zero, not NaN; without chains v_y is zero.
 pub fn twist_from_sides(sides: &SideVelocities, g: &Geometry) -> Twist {
     let n = sides.v_chains.len().max(1) as f64;
+    let span = g.a + g.b;
+    let (v_x, omega) = if span > 0.0 && span.is_finite() {
+        (
+            (g.a * sides.v_l + g.b * sides.v_r) / span,
+            (sides.v_l - sides.v_r) / span,
+        )
+    } else {
+        (0.0, 0.0)
+    };
     Twist {
-        v_x: (g.a * sides.v_l + g.b * sides.v_r) / (g.a + g.b),
+        v_x,
         v_y: sides.v_chains.iter().sum::<f64>() / n,
-        omega: (sides.v_l - sides.v_r) / (g.a + g.b),
+        omega,
     }
 }
 
@@ -103,6 +116,18 @@ mod tests {
             assert!((back.v_y - twist.v_y).abs() < 1e-15);
             assert!((back.omega - twist.omega).abs() < 1e-15);
         }
+    }
+
+    #[test]
+    fn eq9_without_active_chains_is_a_zero_twist_not_nan() {
+        // Today: a + b = 0 gave v_x = omega = NaN.
+        let g = Geometry {
+            a: 0.0,
+            b: 0.0,
+            c: 0.0,
+        };
+        let t = twist_from_sides(&SideVelocities::default(), &g);
+        assert_eq!((t.v_x, t.v_y, t.omega), (0.0, 0.0, 0.0));
     }
 
     #[test]

@@ -143,9 +143,12 @@ impl Calibrated {
         )
     }
 
-    /// Whether the coefficient counts match this build's features.
+    /// Whether the coefficient counts match this build's features and every coefficient
+    /// is finite (a model read from a file must not turn a prediction into NaN or inf).
     pub fn is_compatible(&self) -> bool {
-        self.f1.len() == F1_FEATURES && self.f2.len() == F2_FEATURES
+        self.f1.len() == F1_FEATURES
+            && self.f2.len() == F2_FEATURES
+            && self.f1.iter().chain(&self.f2).all(|c| c.is_finite())
     }
 }
 

@@ -58,6 +58,12 @@ impl Prediction {
 /// The ground frame coincides with the body frame at t = 0; the local frame is the gait
 /// frame (docs/model.md, "Names and frames"), so its heading starts at 0 for Y-chains and -pi/2 for
 /// X-chains. Each sample is Eq. 2 integrated exactly from t = 0, so no error accumulates.
+///
+/// For a formation and a gait that [`Gait::resolve`] accepted and the [`NoSlip`] model
+/// (or a [`Calibrated`] one that [`Calibrated::is_compatible`]), every number of the
+/// prediction is finite (tests/fuzz_specs.rs). `cycles` must be finite and non-negative
+/// and `cycles * samples_per_cycle` a sample count that fits in memory: the callers check
+/// `--cycles` and `--samples`.
 pub fn predict(
     formation: &Formation,
     gait: &Gait,

@@ -121,7 +121,8 @@ impl Firmware {
     /// differential) for a `kind` hinge of JM `jm` at time `t` s, rad: the reference of
     /// the drive's tracking error.
     pub fn mechanism_target(gait: &Gait, jm: usize, kind: HingeKind, t: f64) -> f64 {
-        let Some(wave) = gait.motor_wave(jm) else {
+        // Firmware::new has refused a gait without a motor level (MeshBus::new).
+        let Ok(Some(wave)) = gait.motor_wave(jm) else {
             return 0.0;
         };
         let (phi_1, phi_2) = wave.targets(gait.w, t);
