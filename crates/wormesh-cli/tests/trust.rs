@@ -257,3 +257,16 @@ fn reproduce_strict_fails_when_a_claim_is_not_held() {
         "{err}"
     );
 }
+
+#[test]
+fn a_formation_too_large_for_the_shape_solver_is_refused_up_front() {
+    // Regression: an 8x8 mesh was accepted and `shape` ran for minutes (64x64: 13.9 GB).
+    let dir = scratch("trust-size");
+    std::fs::write(dir.join("big.toml"), "rows = 8\ncolumns = 8\n").unwrap();
+    for cmd in ["shape", "simulate"] {
+        let err = failure(&dir, &[cmd, "--gait", "fig9a", "--formation", "big.toml"]);
+        assert!(err.contains("64 CMs") && err.contains("at most 36"), "{cmd}: {err}");
+    }
+    // The kinematic model takes it.
+    json(&dir, &["predict", "--gait", "fig9a", "--formation", "big.toml", "--json"]);
+}

@@ -322,6 +322,25 @@ fn distinct(values: impl Iterator<Item = f64>) -> Vec<f64> {
     v
 }
 
+/// Most points a plotted line keeps: a path of 20,000 samples draws the same at this
+/// resolution, and the SVG stays small.
+pub const MAX_LINE_POINTS: usize = 2000;
+
+/// Every `k`-th point of `points` (the last one kept), at most [`MAX_LINE_POINTS`].
+pub fn decimate(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    if points.len() <= MAX_LINE_POINTS {
+        return points.to_vec();
+    }
+    let k = points.len().div_ceil(MAX_LINE_POINTS - 1);
+    let mut out: Vec<(f64, f64)> = points.iter().step_by(k).copied().collect();
+    if let Some(&last) = points.last() {
+        if out.last() != Some(&last) {
+            out.push(last);
+        }
+    }
+    out
+}
+
 /// Ground-plane paths of the named bodies (like the paper's Figs. 12, 14, 16), mm.
 pub fn paths(title: &str, tr: &Trajectory, bodies: &[&str]) -> Plot {
     Plot::Lines(LinePlot {
@@ -331,10 +350,13 @@ pub fn paths(title: &str, tr: &Trajectory, bodies: &[&str]) -> Plot {
         series: bodies
             .iter()
             .filter_map(|b| {
-                tr.path(b).map(|p| Series {
-                    name: b.to_string(),
-                    points: p.iter().map(|q| (q[0] * 1e3, q[1] * 1e3)).collect(),
-                    mark_start: true,
+                tr.path(b).map(|p| {
+                    let mm: Vec<(f64, f64)> = p.iter().map(|q| (q[0] * 1e3, q[1] * 1e3)).collect();
+                    Series {
+                        name: b.to_string(),
+                        points: decimate(&mm),
+                        mark_start: true,
+                    }
                 })
             })
             .collect(),

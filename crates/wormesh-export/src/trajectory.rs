@@ -1,16 +1,34 @@
 //! Trajectories as CSV: `t_s, heading_deg`, then `<body>_x_mm, <body>_y_mm` for the centre
-//! of mass and every CM, ground frame (docs/outputs.md).
+//! of mass and every CM, ground frame (docs/outputs.md). Values are written with six
+//! decimals (a micrometre, a microdegree, a microsecond).
 
 use crate::{create_parent, ExportError};
+use std::fmt::Write as _;
 use std::fs::File;
+use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 use wormesh_core::trajectory::Trajectory;
+
+/// Appends `v` with six decimals (`-12.345678`), as `{:.6}` does but without the cost of
+/// exact decimal formatting: `v` is rounded to a multiple of 1e-6 first (which can differ
+/// from `{:.6}` in the last digit for values exactly half-way).
+pub fn push_fixed6(out: &mut String, v: f64) {
+    let scaled = (v * 1e6).round();
+    if !(scaled.abs() < 9e15) {
+        let _ = write!(out, "{v:.6}");
+        return;
+    }
+    let n = scaled as i64;
+    let (sign, n) = if n < 0 { ("-", -n) } else { ("", n) };
+    let _ = write!(out, "{sign}{}.{:06}", n / 1_000_000, n % 1_000_000);
+}
 
 /// Writes trajectory rows as they come, so a stopped run keeps what it simulated.
 pub struct TrajectoryWriter {
     path: PathBuf,
-    w: csv::Writer<File>,
+    w: BufWriter<File>,
     written: usize,
+    line: String,
 }
 
 impl TrajectoryWriter {
@@ -18,23 +36,21 @@ impl TrajectoryWriter {
     pub fn create(path: &Path, bodies: &[String]) -> Result<Self, ExportError> {
         create_parent(path)?;
         let file = File::create(path).map_err(|e| ExportError::io(path, e))?;
-        let w = csv::Writer::from_writer(file);
-        let mut header = vec!["t_s".to_string(), "heading_deg".to_string()];
+        let mut header = String::from("t_s,heading_deg");
         for b in bodies {
-            header.push(format!("{b}_x_mm"));
-            header.push(format!("{b}_y_mm"));
+            let _ = write!(header, ",{b}_x_mm,{b}_y_mm");
         }
+        header.push('\n');
         let mut out = Self {
             path: path.to_path_buf(),
-            w,
+            w: BufWriter::with_capacity(1 << 16, file),
             written: 0,
+            line: String::with_capacity(32 * (2 + 2 * bodies.len())),
         };
-        out.w.write_record(&header).map_err(|e| out.error(e))?;
+        out.w
+            .write_all(header.as_bytes())
+            .map_err(|e| ExportError::io(&out.path, e))?;
         Ok(out)
-    }
-
-    fn error(&self, e: csv::Error) -> ExportError {
-        ExportError::io(&self.path, e.into())
     }
 
     /// The file's path.
@@ -44,16 +60,22 @@ impl TrajectoryWriter {
 
     /// Writes the samples of `tr` not written yet.
     pub fn write_new(&mut self, tr: &Trajectory) -> Result<(), ExportError> {
-        let mut record = Vec::with_capacity(2 + 2 * tr.bodies.len());
         for k in self.written..tr.len() {
-            record.clear();
-            record.push(format!("{:.6}", tr.t[k]));
-            record.push(format!("{:.6}", tr.heading[k].to_degrees()));
+            let line = &mut self.line;
+            line.clear();
+            push_fixed6(line, tr.t[k]);
+            line.push(',');
+            push_fixed6(line, tr.heading[k].to_degrees());
             for p in tr.row(k) {
-                record.push(format!("{:.6}", p[0] * 1e3));
-                record.push(format!("{:.6}", p[1] * 1e3));
+                line.push(',');
+                push_fixed6(line, p[0] * 1e3);
+                line.push(',');
+                push_fixed6(line, p[1] * 1e3);
             }
-            self.w.write_record(&record).map_err(|e| self.error(e))?;
+            line.push('\n');
+            self.w
+                .write_all(line.as_bytes())
+                .map_err(|e| ExportError::io(&self.path, e))?;
         }
         self.written = tr.len();
         Ok(())
@@ -70,4 +92,25 @@ pub fn write_trajectory(path: &Path, tr: &Trajectory) -> Result<(), ExportError>
     let mut w = TrajectoryWriter::create(path, &tr.bodies)?;
     w.write_new(tr)?;
     w.flush()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn six_decimals_as_the_standard_formatter_writes_them() {
+        for v in [
+            0.0, 1.0, -1.0, 0.5e-6, 123.456789, -0.001, 1e-7, -1e-7, 98765.4321, 1e12, -3.25e-4,
+        ] {
+            let mut s = String::new();
+            push_fixed6(&mut s, v);
+            let want = format!("{v:.6}");
+            // The same to the digit, but for the sign of values that round to zero.
+            assert_eq!(s.trim_start_matches('-'), want.trim_start_matches('-'), "{v}");
+        }
+        let mut s = String::new();
+        push_fixed6(&mut s, f64::NAN);
+        assert_eq!(s, "NaN");
+    }
 }

@@ -242,16 +242,22 @@ impl<'a> Simulation<'a> {
             trajectory: Trajectory::new(bodies),
             stats: ContactStats::default(),
         };
-        sim.record(0.0);
+        sim.record(0.0)?;
         Ok(sim)
     }
 
-    fn record(&mut self, t: f64) {
+    /// Samples the engine at `t` into the trajectory; a non-finite sample is refused
+    /// (the trajectory holds only finite positions).
+    fn record(&mut self, t: f64) -> Result<(), SimError> {
         let theta = self
             .engine
             .sample(self.schedule.as_ref(), t, &mut self.points);
         let heading = theta + self.schedule.segment(t).direction().gait_angle();
+        if !(heading.is_finite() && self.points.iter().all(|p| p[0].is_finite() && p[1].is_finite())) {
+            return Err(SimError::unstable(t, "non-finite position"));
+        }
         self.trajectory.push(t, heading, &self.points);
+        Ok(())
     }
 
     /// The engine's name.
@@ -310,13 +316,7 @@ impl<'a> Simulation<'a> {
         self.engine
             .step(self.schedule.as_ref(), t, self.dt, &mut self.stats)?;
         self.step += 1;
-        let t_new = self.time();
-        self.record(t_new);
-        let last = self.trajectory.row(self.trajectory.len() - 1);
-        if !last.iter().all(|p| p[0].is_finite() && p[1].is_finite()) {
-            return Err(SimError::unstable(t_new, "non-finite position"));
-        }
-        Ok(())
+        self.record(self.time())
     }
 
     /// Runs the remaining steps, calling `each` after every step (to stream output or

@@ -369,6 +369,7 @@ pub fn shape(
     if !(1..=100_000).contains(&samples) {
         return Err(StudyError::out_of_range("--samples", samples, "1..=100000"));
     }
+    wormesh_core::shape::check_size(formation)?;
     let mut folder = RunFolder::claim(
         out,
         "shape",

@@ -13,5 +13,31 @@
 mod closure;
 mod joint_module;
 
+use crate::error::SpecError;
+use crate::formation::Formation;
+
+/// Most CMs of a formation whose shape is solved (the shape command, the shape-driven
+/// engine). The solver's cost grows about as the sixth power of the mesh's side (dense
+/// closure Jacobian and SQP): measured per shape instant (`wormesh shape --samples 8`,
+/// release build): 3x3 4 ms, 4x4 15 ms, 5x5 0.1 s, 6x6 0.6 s, 8x8 6.6 s. A 6x6 mesh's
+/// body model (68 instants) takes about 40 s; an 8x8 mesh's would take 7 minutes.
+pub const MAX_SHAPE_CMS: usize = 36;
+
+/// Checks that the shape of `formation` can be solved in reasonable time
+/// ([`MAX_SHAPE_CMS`]).
+pub fn check_size(formation: &Formation) -> Result<(), SpecError> {
+    let n = formation.cells().len();
+    if n > MAX_SHAPE_CMS {
+        return Err(SpecError::out_of_range(
+            "formation",
+            format!("`{}` with {n} CMs", formation.name),
+            format!(
+                "at most {MAX_SHAPE_CMS} CMs (6x6) for the shape solver (the shape command,                  the shape engine); the joint-level engine (`--engine rapier`) and the                  kinematic model (`predict`) take larger meshes"
+            ),
+        ));
+    }
+    Ok(())
+}
+
 pub use closure::{MeshShape, ShapeSolver};
 pub use joint_module::{hinge_axes, local_frame, transforms, JmAngles};

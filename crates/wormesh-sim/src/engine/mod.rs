@@ -99,6 +99,17 @@ impl EngineConfig {
         formation: &'a Formation,
         terrain: &'a Terrain,
     ) -> Result<Box<dyn Engine + 'a>, SimError> {
+        let cms = formation.cells().len();
+        if !matches!(self, Self::Rapier(_)) && cms > wormesh_core::shape::MAX_SHAPE_CMS {
+            return Err(SimError::Config {
+                field: "formation".into(),
+                value: format!("`{}` with {cms} CMs", formation.name),
+                allowed: format!(
+                    "at most {} CMs (6x6) for the shape engine, whose shape solver slows as the                      sixth power of the mesh's side; the rapier engine takes larger meshes",
+                    wormesh_core::shape::MAX_SHAPE_CMS
+                ),
+            });
+        }
         Ok(match self {
             Self::QuasiStatic(c) => Box::new(shape::QuasiStatic::new(formation, terrain, c)),
             Self::Inertial(c) => Box::new(shape::Inertial::new(formation, terrain, c)),
