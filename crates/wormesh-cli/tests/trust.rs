@@ -265,8 +265,21 @@ fn a_formation_too_large_for_the_shape_solver_is_refused_up_front() {
     std::fs::write(dir.join("big.toml"), "rows = 8\ncolumns = 8\n").unwrap();
     for cmd in ["shape", "simulate"] {
         let err = failure(&dir, &[cmd, "--gait", "fig9a", "--formation", "big.toml"]);
-        assert!(err.contains("64 CMs") && err.contains("at most 36"), "{cmd}: {err}");
+        assert!(
+            err.contains("64 CMs") && err.contains("at most 36"),
+            "{cmd}: {err}"
+        );
     }
     // The kinematic model takes it.
-    json(&dir, &["predict", "--gait", "fig9a", "--formation", "big.toml", "--json"]);
+    json(
+        &dir,
+        &[
+            "predict",
+            "--gait",
+            "fig9a",
+            "--formation",
+            "big.toml",
+            "--json",
+        ],
+    );
 }

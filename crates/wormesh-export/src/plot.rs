@@ -341,17 +341,40 @@ pub fn decimate(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
     out
 }
 
-/// Ground-plane paths of the named bodies (like the paper's Figs. 12, 14, 16), mm.
-pub fn paths(title: &str, tr: &Trajectory, bodies: &[&str]) -> Plot {
+/// Paths of the named bodies in the plane (like the paper's Figs. 12, 14, 16), mm: in
+/// the ground frame, or with `frame` = Some(heading) in the gait frame at that heading
+/// (the mean frame the summary's velocities are in), origin at the centre of mass's start.
+pub fn paths(title: &str, tr: &Trajectory, bodies: &[&str], frame: Option<f64>) -> Plot {
+    let origin = tr
+        .path("COM")
+        .and_then(|p| p.first().copied())
+        .unwrap_or([0.0; 2]);
+    let (s, c) = frame.unwrap_or(0.0).sin_cos();
+    let place = |q: &[f64; 2]| -> (f64, f64) {
+        match frame {
+            None => (q[0] * 1e3, q[1] * 1e3),
+            Some(_) => {
+                let (x, y) = (q[0] - origin[0], q[1] - origin[1]);
+                ((c * x + s * y) * 1e3, (-s * x + c * y) * 1e3)
+            }
+        }
+    };
+    let (x_label, y_label) = match frame {
+        None => ("X_g (mm)", "Y_g (mm)"),
+        Some(_) => (
+            "x (mm), across the chains (mean gait frame)",
+            "y (mm), along the chains",
+        ),
+    };
     Plot::Lines(LinePlot {
         title: title.to_string(),
-        x_label: "X_g (mm)".into(),
-        y_label: "Y_g (mm)".into(),
+        x_label: x_label.into(),
+        y_label: y_label.into(),
         series: bodies
             .iter()
             .filter_map(|b| {
                 tr.path(b).map(|p| {
-                    let mm: Vec<(f64, f64)> = p.iter().map(|q| (q[0] * 1e3, q[1] * 1e3)).collect();
+                    let mm: Vec<(f64, f64)> = p.iter().map(place).collect();
                     Series {
                         name: b.to_string(),
                         points: decimate(&mm),

@@ -107,7 +107,11 @@ mod tests {
             push_fixed6(&mut s, v);
             let want = format!("{v:.6}");
             // The same to the digit, but for the sign of values that round to zero.
-            assert_eq!(s.trim_start_matches('-'), want.trim_start_matches('-'), "{v}");
+            assert_eq!(
+                s.trim_start_matches('-'),
+                want.trim_start_matches('-'),
+                "{v}"
+            );
         }
         let mut s = String::new();
         push_fixed6(&mut s, f64::NAN);

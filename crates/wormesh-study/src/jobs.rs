@@ -234,7 +234,8 @@ fn run_simulation(
         source.label()
     );
     let stem = job.out.join("paths");
-    for file in plot::write(&stem, &plot::paths(&title, &sim.trajectory, &names))? {
+    let frame = Some(summary.frame_heading);
+    for file in plot::write(&stem, &plot::paths(&title, &sim.trajectory, &names, frame))? {
         folder.wrote(&file)?;
     }
     let wall_s = wall.elapsed().as_secs_f64();

@@ -14,6 +14,8 @@
 //!     terrain: wormesh_sim::TerrainSpec::default().build().unwrap(),
 //!     sources: vec![Source::Kinematics],
 //!     out: out.clone(),
+//!     force: false,
+//!     provenance: wormesh_export::summary::Provenance::new(vec!["doc".into()]),
 //! };
 //! let r = reproduce(&job, &Silent, &Cancel::new()).unwrap();
 //! // The kinematic model holds C1-C5 by construction.
@@ -25,6 +27,7 @@
 use crate::cases::{self, Case, CASES};
 use crate::claims::{self, ClaimCheck};
 use crate::error::{Context, StudyError};
+use crate::outputs::{Rerun, RunFolder};
 use crate::progress::{Cancel, Progress};
 use crate::source::{run, Outcome, Source};
 use rayon::prelude::*;
@@ -34,6 +37,7 @@ use wormesh_core::kinematics::NoSlip;
 use wormesh_core::{Formation, Gait};
 use wormesh_export::mm;
 use wormesh_export::plot::{self, LinePlot, Plot, Series};
+use wormesh_export::summary::{engine_settings, FormationRecord, Provenance, TerrainRecord};
 use wormesh_sim::engine::shape::{BodyModel, BodySample};
 use wormesh_sim::{EngineConfig, Terrain};
 
@@ -48,6 +52,10 @@ pub struct Reproduce {
     pub sources: Vec<Source>,
     /// Output folder: report.md and plots/.
     pub out: PathBuf,
+    /// Replace a folder that holds another reproduction (or another command's results).
+    pub force: bool,
+    /// What asked for it.
+    pub provenance: Provenance,
 }
 
 /// One case through one source.
@@ -143,6 +151,32 @@ pub fn reproduce(
     progress: &dyn Progress,
     cancel: &Cancel,
 ) -> Result<Reproduction, StudyError> {
+    let settings = serde_json::json!({
+        "formation": FormationRecord::of(&job.formation),
+        "terrain": TerrainRecord::of(&job.terrain),
+        "sources": job.sources.iter().map(|s| serde_json::json!({
+            "name": s.name(),
+            "settings": s.engine().map(|e| engine_settings(e, None)),
+        })).collect::<Vec<_>>(),
+    });
+    let mut folder = RunFolder::claim(
+        &job.out,
+        "reproduce",
+        settings,
+        job.provenance.clone(),
+        Rerun::Replace,
+        job.force,
+    )?;
+    let result = write_reproduction(job, &mut folder, progress, cancel);
+    folder.close(result)
+}
+
+fn write_reproduction(
+    job: &Reproduce,
+    folder: &mut RunFolder,
+    progress: &dyn Progress,
+    cancel: &Cancel,
+) -> Result<Reproduction, StudyError> {
     let start = std::time::Instant::now();
     let (formation, sources) = (&job.formation, &job.sources);
     let plots = job.out.join("plots");
@@ -166,10 +200,17 @@ pub fn reproduce(
             "Formation: {} (CM spacing {:.0} mm). Sources: {}. Velocities in the gait frame (y along the \
              active chains), mm/s; heading in degrees per cycle (counter-clockwise positive); chain ends: mean \
              travel per cycle of the first ends (P1, P3, P5) and the last ends (P2, P4, P6). Engines: 5 cycles \
-             (quasi-static) or 3 (inertial, rapier), the first left out. Made by `wormesh reproduce`.\n",
+             (quasi-static) or 3 (inertial, rapier), the first left out. Made by wormesh {}{} with `{}`.\n",
             formation.name,
             formation.morphology.spacing() * 1e3,
-            sources.iter().map(|s| s.label()).collect::<Vec<_>>().join(", ")
+            sources.iter().map(|s| s.label()).collect::<Vec<_>>().join(", "),
+            job.provenance.wormesh,
+            job.provenance
+                .commit
+                .as_ref()
+                .map(|c| format!(" (commit {c})"))
+                .unwrap_or_default(),
+            job.provenance.command.join(" "),
         ),
     );
     w(&mut md, "## Claims\n".into());
@@ -223,7 +264,10 @@ pub fn reproduce(
             let bodies = corner_bodies(formation);
             let names: Vec<&str> = bodies.iter().map(String::as_str).collect();
             let title = format!("{}: CM paths ({})", c.name, s.label());
-            plot::write(&stem, &plot::paths(&title, &o.trajectory, &names))?;
+            let frame = Some(o.frame_heading);
+            for file in plot::write(&stem, &plot::paths(&title, &o.trajectory, &names, frame))? {
+                folder.wrote(&file)?;
+            }
             w(
                 &mut md,
                 format!("\n![{} paths](plots/{}_paths.png)\n", c.name, c.name),
@@ -233,19 +277,30 @@ pub fn reproduce(
     // Chain poses (Figs. 9b, 9c) and joint and motor angles.
     w(&mut md, "## Chain poses and joint angles\n".into());
     let fig9a = CASES[0].gait(formation)?;
+    let mut figures = Vec::new();
     for (plane, file) in chain_pose_plots(formation, &fig9a, &plots)? {
         w(
             &mut md,
             format!("![fig9a chain, {plane}](plots/{file}.png)\n"),
         );
+        figures.push(file);
     }
-    for c in [&CASES[0], &CASES[7]] {
+    for c in CASES
+        .iter()
+        .filter(|c| ["fig9a", "table4"].contains(&c.name))
+    {
         let g = c.gait(formation)?;
         let file = angle_plot(formation, &g, &plots)?;
         w(
             &mut md,
             format!("![{} joint and motor angles](plots/{file}.png)\n", c.name),
         );
+        figures.push(file);
+    }
+    for file in figures {
+        for ext in ["png", "svg"] {
+            folder.wrote(&plots.join(format!("{file}.{ext}")))?;
+        }
     }
     w(
         &mut md,
@@ -253,6 +308,7 @@ pub fn reproduce(
     );
     let report = job.out.join("report.md");
     wormesh_export::write_file(&report, &md)?;
+    folder.wrote(&report)?;
     Ok(Reproduction {
         runs,
         claims,

@@ -2,7 +2,7 @@
 //! the same way: what `reproduce`, `sweep` and `calibrate` compare.
 
 use crate::error::StudyError;
-use wormesh_core::analysis::summarize;
+use wormesh_core::analysis::{mean_heading, summarize};
 use wormesh_core::kinematics::{predict, SideVelocityModel};
 use wormesh_core::trajectory::Trajectory;
 use wormesh_core::{Formation, Gait};
@@ -88,6 +88,9 @@ pub struct Outcome {
     pub ends: [f64; 2],
     /// Contact slip relative to the body speed (engines only).
     pub slip: Option<f64>,
+    /// The heading of the frame `v` is in for a straight motion (the mean gait frame of
+    /// the first averaged cycle), rad: the frame its plots are drawn in.
+    pub frame_heading: f64,
     /// Ground-frame trajectory of the centre of mass and the CMs.
     pub trajectory: Trajectory,
 }
@@ -125,6 +128,7 @@ pub fn run(
                 turning_radius: p.turning_radius(),
                 ends: [p.sides.v_l.abs() * p.period, p.sides.v_r.abs() * p.period],
                 slip: None,
+                frame_heading: mean_heading(&p.trajectory, 0.0, p.period),
                 trajectory: p.trajectory,
             })
         }
@@ -142,6 +146,7 @@ pub fn run(
                 turning_radius: s.turning_radius,
                 ends: s.chain_end_travel(formation, gait.active),
                 slip: sim.stats.slip_ratio(),
+                frame_heading: s.frame_heading,
                 trajectory: sim.trajectory,
             })
         }

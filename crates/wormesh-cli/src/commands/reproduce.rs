@@ -24,6 +24,9 @@ pub struct Args {
     /// Output directory for report.md and the plots.
     #[arg(long, default_value = "out/reproduce")]
     pub out: PathBuf,
+    /// Replace the results of another reproduction (or command) in the output directory.
+    #[arg(long)]
+    pub force: bool,
     /// Exit non-zero when a claim is not held (C1-C5 by any source, C6, C7).
     #[arg(long)]
     pub strict: bool,
@@ -66,6 +69,8 @@ pub fn run(args: &Args) -> Result<()> {
         terrain: inputs::terrain(args.terrain.as_deref())?,
         sources,
         out: args.out.clone(),
+        force: args.force,
+        provenance: wormesh_export::summary::Provenance::of_this_process(),
     };
     let r = reproduce(&job, &Bar::new(args.json), &cancel())?;
     if args.json {
