@@ -253,7 +253,12 @@ impl<'a> Simulation<'a> {
             .engine
             .sample(self.schedule.as_ref(), t, &mut self.points);
         let heading = theta + self.schedule.segment(t).direction().gait_angle();
-        if !(heading.is_finite() && self.points.iter().all(|p| p[0].is_finite() && p[1].is_finite())) {
+        if !(heading.is_finite()
+            && self
+                .points
+                .iter()
+                .all(|p| p[0].is_finite() && p[1].is_finite()))
+        {
             return Err(SimError::unstable(t, "non-finite position"));
         }
         self.trajectory.push(t, heading, &self.points);
