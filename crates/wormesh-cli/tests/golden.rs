@@ -1,7 +1,11 @@
 //! The JSON summaries of every preset on every engine and drive, recorded before the
 //! library restructure (tests/golden/, made by the CLI of commit dc452d7 with the
-//! commands below): the same numbers now, to a relative 1e-9. A change of an engine's
-//! physics re-records them on purpose (and says why in its commit).
+//! commands below): the same numbers now, to a relative 1e-9 (and an absolute 1e-7 in the
+//! summary's units, for values that are zero but for solver noise). A change of an
+//! engine's physics or solvers re-records them on purpose (and says why in its commit):
+//! the quasi-static stance's warm start and formulation were re-recorded with changes
+//! below 1e-8 relative, the inertial mode's (whose first stance comes from the same
+//! solver) below 3e-6.
 
 mod common;
 use common::*;
@@ -51,7 +55,9 @@ fn same_numbers(
                 a.as_f64().unwrap_or(f64::NAN),
                 b.as_f64().unwrap_or(f64::NAN),
             );
-            if (a - b).abs() > 1e-9 * a.abs().max(b.abs()) {
+            // Values of solver-noise size (a turn of 1e-10 deg/s where symmetry says zero)
+            // are compared to an absolute 1e-7 in their units (mm, deg, s, N).
+            if (a - b).abs() > 1e-9 * a.abs().max(b.abs()) + 1e-7 {
                 diffs.push(format!("{path}: {a} recorded, {b} now"));
             }
         }

@@ -108,7 +108,16 @@ fn calibrated_model_is_saved_and_used_by_predict() {
     let dir = scratch("calibrate");
     let out = wormesh(
         &dir,
-        &["calibrate", "model", "--cycles", "2", "-o", "m.json"],
+        &[
+            "calibrate",
+            "model",
+            "--grid",
+            "reduced",
+            "--random-gaits",
+            "0",
+            "-o",
+            "m.json",
+        ],
     );
     assert!(
         out.status.success(),

@@ -7,10 +7,11 @@
 //!
 //! Servo gains (documented assumptions): active pitch and yaw and the inactive pitch hold
 //! kp = [`SERVO_KP`] = 30 N m/rad, kv = [`SERVO_KV`] = 1 N m s/rad; the inactive yaw hold
-//! kp = the formation's `yaw_hold_stiffness` (0.5 N m/rad, docs/model.md, "1. The robot"), kv = 0.05;
-//! roll hinges passive springs of `roll_stiffness` with the damping of the rapier engine's
-//! roll springs, its default `passive_damping` ([`RapierConfig`], 0.15 N m s/rad), so that
-//! both joint-level models lose the same energy in the rolls. Robot geoms collide with the
+//! kp = the formation's `yaw_hold_stiffness` (0.5 N m/rad, docs/model.md, "1. The robot");
+//! roll hinges passive springs of `roll_stiffness`. The yaw hold's kv and the roll hinges'
+//! damping are the rapier engine's for its passive springs, its default `passive_damping`
+//! ([`RapierConfig`], 0.15 N m s/rad), so that both joint-level models lose the same
+//! energy in them. Robot geoms collide with the
 //! ground only. The XML is written by quick-xml: the formation's name is escaped.
 
 use crate::xml::{self, fmt, scale, v3, Xml};
@@ -31,8 +32,8 @@ struct Model<'a> {
     children: Vec<Vec<(usize, usize)>>,
     /// Loop-closing JMs at each CM: (JM, whether the CM is the JM's CM B).
     loop_at: Vec<Vec<(usize, bool)>>,
-    /// Damping of the roll hinges, N m s/rad.
-    roll_damping: f64,
+    /// Damping of the passive springs (roll hinges, inactive yaw hold), N m s/rad.
+    passive_damping: f64,
 }
 
 /// A JM link's box: along `d`, `half` its half length.
@@ -62,7 +63,7 @@ pub fn mjcf(f: &Formation, gait: Option<&Gait>, mu: f64) -> Result<String, Expor
         f,
         children: vec![Vec::new(); cells],
         loop_at: vec![Vec::new(); cells],
-        roll_damping: RapierConfig::default().passive_damping,
+        passive_damping: RapierConfig::default().passive_damping,
     };
     for &(k, parent, child) in &tree.edges {
         model.children[parent].push((k, child));
@@ -152,7 +153,7 @@ pub fn mjcf(f: &Formation, gait: Option<&Gait>, mu: f64) -> Result<String, Expor
             let (kp, kv) = if active || !yaw {
                 (SERVO_KP, SERVO_KV)
             } else {
-                (m.yaw_hold_stiffness, 0.05)
+                (m.yaw_hold_stiffness, model.passive_damping)
             };
             x.empty(
                 "position",
@@ -183,7 +184,7 @@ fn joint(x: &mut Xml, model: &Model, h: &Hinge) {
                 ("type", "hinge"),
                 ("axis", &axis),
                 ("stiffness", &fmt(m.roll_stiffness)),
-                ("damping", &fmt(model.roll_damping)),
+                ("damping", &fmt(model.passive_damping)),
                 ("range", &range(m.roll_limit)),
             ],
         ),
@@ -412,6 +413,17 @@ mod tests {
             assert!(element(&xml, "joint", roll).contains(r#"damping="0.15""#));
         }
         assert!(element(&xml, "joint", "PY_11").contains(r#"damping="0.02""#));
+    }
+
+    #[test]
+    fn inactive_yaw_hold_damping_matches_the_rapier_engine() {
+        // Was kv = 0.05 against the rapier engine's 0.15 N m s/rad for the same spring.
+        let imc = Formation::imc();
+        let fig9a = Gait::preset("fig9a", &imc).unwrap();
+        let xml = mjcf(&imc, Some(&fig9a), 0.5).unwrap();
+        let kv = format!(r#"kv="{}""#, RapierConfig::default().passive_damping);
+        assert!(element(&xml, "position", "YX_11").contains(&kv), "{kv}");
+        assert!(element(&xml, "position", "YY_11").contains(r#"kv="1""#));
     }
 
     #[test]

@@ -10,11 +10,16 @@ use std::path::{Path, PathBuf};
 use wormesh_core::trajectory::Trajectory;
 
 /// Appends `v` with six decimals (`-12.345678`), as `{:.6}` does but without the cost of
-/// exact decimal formatting: `v` is rounded to a multiple of 1e-6 first (which can differ
-/// from `{:.6}` in the last digit for values exactly half-way).
+/// exact decimal formatting: `v` is rounded to a multiple of 1e-6 first, and values near
+/// half-way between two go through `{:.6}`, so the digits are always `{:.6}`'s.
 pub fn push_fixed6(out: &mut String, v: f64) {
-    let scaled = (v * 1e6).round();
-    if !(scaled.abs() < 9e15) {
+    let product = v * 1e6;
+    let scaled = product.round();
+    // Near a tie the product's own rounding may decide it the other way than v's exact
+    // decimal value does (by at most 1e-4 below 1e12): there, and beyond, the standard
+    // formatter decides.
+    let near_tie = ((product - product.trunc()).abs() - 0.5).abs() < 1e-3;
+    if scaled.is_nan() || scaled.abs() >= 1e12 || near_tie {
         let _ = write!(out, "{v:.6}");
         return;
     }
@@ -116,5 +121,32 @@ mod tests {
         let mut s = String::new();
         push_fixed6(&mut s, f64::NAN);
         assert_eq!(s, "NaN");
+    }
+
+    #[test]
+    fn six_decimals_agree_with_the_standard_formatter_on_many_values() {
+        // Values from 1e-9 to 1e7 (mm: a nanometre to 10 km), and exact half-way ties.
+        let mut x: u64 = 0x2545_F491_4F6C_DD1D;
+        for i in 0..200_000 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            let u = (x >> 11) as f64 / (1u64 << 53) as f64;
+            let magnitude = 10f64.powf(-9.0 + 16.0 * u);
+            let v = if i % 2 == 0 { magnitude } else { -magnitude };
+            let v = if i % 7 == 0 {
+                (v * 1e6).trunc() / 1e6 + 5e-7
+            } else {
+                v
+            };
+            let mut s = String::new();
+            push_fixed6(&mut s, v);
+            let want = format!("{v:.6}");
+            assert_eq!(
+                s.trim_start_matches('-'),
+                want.trim_start_matches('-'),
+                "{v:e}"
+            );
+        }
     }
 }

@@ -359,13 +359,14 @@ pub fn predict(
 }
 
 /// The closed mesh shape of `gait` at `samples` instants of one cycle: `shape.csv` (every
-/// CM's pose, mm and degrees) in `out`, and its summary.
+/// CM's pose, mm and degrees) in `out`, and its summary; `progress` counts the instants.
 pub fn shape(
     formation: &Formation,
     gait: &Gait,
     samples: usize,
     (out, force): (&Path, bool),
     provenance: Provenance,
+    progress: &dyn Progress,
 ) -> Result<ShapeSummary, StudyError> {
     if !(1..=100_000).contains(&samples) {
         return Err(StudyError::out_of_range("--samples", samples, "1..=100000"));
@@ -395,9 +396,11 @@ pub fn shape(
     text.push('\n');
     let (mut res_m, mut res_rad, mut max_angle, mut max_energy, mut iters) =
         (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0);
+    progress.start("mesh shape", samples as u64);
     for k in 0..samples {
         let t = gait.period() * k as f64 / samples as f64;
         let s = solver.solve(t);
+        progress.advance(1);
         res_m = res_m.max(s.residual_m);
         res_rad = res_rad.max(s.residual_rad);
         max_angle = max_angle.max(s.max_passive_angle(formation));
@@ -425,6 +428,7 @@ pub fn shape(
         }
         text.push('\n');
     }
+    progress.finish();
     let path = out.join("shape.csv");
     write_file(&path, &text)?;
     folder.wrote(&path)?;

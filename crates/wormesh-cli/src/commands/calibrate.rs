@@ -6,18 +6,32 @@ use crate::progress::{cancel, Bar};
 use crate::say::say;
 use anyhow::Result;
 use std::path::PathBuf;
-use wormesh_study::calibrate::{calibrate_model, calibrate_prototype, BOUNDS};
+use wormesh_export::summary::Provenance;
+use wormesh_study::calibrate::{
+    calibrate_model, calibrate_prototype, Errors, Grid, ModelJob, ModelOptions, BOUNDS, MOVING,
+};
 use wormesh_study::claims::PROTOTYPE;
 
 /// The `calibrate` subcommands.
 #[derive(Debug, clap::Subcommand)]
 pub enum CalibrateCommand {
-    /// Fit f1, f2 (Eqs. 3-4) to a grid of gaits run on an engine; save the fit for
-    /// `wormesh predict --model FILE`; report the error on held-out gaits.
+    /// Fit f1, f2 (Eqs. 3-4) to a grid of gaits run on an engine; save the fit with its
+    /// domain for `wormesh predict --model FILE`; report the error per region on
+    /// held-out gaits and on gaits drawn at random over the domain.
     Model(ModelArgs),
     /// Fit CM spacing and contact compliance so that the engine reproduces the
     /// prototype's figures (C7); save the formation preset `wormesh2-prototype`.
     Prototype(PrototypeArgs),
+}
+
+/// The grid of gaits `wormesh calibrate model` fits.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum GridName {
+    /// A_v 0.015-0.26 pi per JM in 6 steps, A_h 0-0.26 pi in 9, beta in 24 steps
+    /// (1296 gaits).
+    Standard,
+    /// The same domain, 4 A_v, 6 A_h, 12 betas (288 gaits): quicker, less exact.
+    Reduced,
 }
 
 /// Options of `wormesh calibrate model`.
@@ -28,15 +42,107 @@ pub struct ModelArgs {
     pub formation: Option<String>,
     #[command(flatten)]
     pub engine: EngineArgs,
-    /// Cycles per gait (the first left out).
-    #[arg(long, default_value_t = 3.0)]
+    /// The grid of gaits fitted (the model's domain is the grid's ranges).
+    #[arg(long, value_enum, default_value_t = GridName::Standard)]
+    pub grid: GridName,
+    /// Cycles per gait, 2-100 (the first left out).
+    #[arg(long, default_value_t = 2.0)]
     pub cycles: f64,
-    /// Where to save the fit (JSON).
-    #[arg(long, short = 'o', default_value = "out/calibrate/model.json")]
+    /// Gaits drawn at random over the domain to check the saved model on (0: none).
+    #[arg(long, default_value_t = 64)]
+    pub random_gaits: usize,
+    /// Seed of the random gaits.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Where to save the fit (JSON); its folder gets `run.json` and `calibration.json`
+    /// (the fit's figures).
+    #[arg(long, short = 'o', default_value = "out/calibrate/model/model.json")]
     pub output: PathBuf,
-    /// Print one JSON object (the fit's figures) instead of the text.
+    /// Replace a folder that holds another run's results.
+    #[arg(long)]
+    pub force: bool,
+    /// Print one JSON object (the fit's figures, as `calibration.json`) instead of the
+    /// text.
     #[arg(long)]
     pub json: bool,
+}
+
+fn percent(e: &Errors) -> String {
+    if e.compared == 0 {
+        format!("no moving gait of {}", e.gaits)
+    } else {
+        format!(
+            "mean {:.1} %, max {:.1} % ({} of {} gaits)",
+            100.0 * e.mean,
+            100.0 * e.max,
+            e.compared,
+            e.gaits
+        )
+    }
+}
+
+fn run_model(a: &ModelArgs) -> Result<()> {
+    let start = std::time::Instant::now();
+    let formation = wormesh_study::inputs::formation(a.formation.as_deref())?;
+    let source = a.engine.source()?;
+    let job = ModelJob {
+        formation,
+        source: source.clone(),
+        options: ModelOptions {
+            grid: match a.grid {
+                GridName::Standard => Grid::standard(),
+                GridName::Reduced => Grid::reduced(),
+            },
+            cycles: a.cycles,
+            random_gaits: a.random_gaits,
+            seed: a.seed,
+        },
+        output: a.output.clone(),
+        force: a.force,
+        provenance: Provenance::of_this_process(),
+    };
+    let fit = calibrate_model(&job, &Bar::new(a.json), &cancel())?;
+    if a.json {
+        say!("{}", serde_json::to_string(&fit)?);
+        return Ok(());
+    }
+    say!(
+        "calibrate model: {} gaits ({} held out) with the {} in {:.1} s",
+        fit.gaits,
+        fit.held_out,
+        source.label(),
+        start.elapsed().as_secs_f64()
+    );
+    if let Some(d) = &fit.model.domain {
+        say!("  domain: {}", d.summary());
+    }
+    say!(
+        "  held-out error relative to the speed (gaits faster than {:.0} % of the fastest):",
+        100.0 * MOVING
+    );
+    say!("    calibrated       {}", percent(&fit.held_out_error));
+    for r in &fit.held_out_regions {
+        say!("      {:<22} {}", r.region, percent(&r.errors));
+    }
+    say!("    analytic no-slip {}", percent(&fit.analytic_error));
+    if let Some(c) = &fit.random {
+        say!(
+            "  random gaits over the domain (seed {}), the saved model against the engine:",
+            c.seed
+        );
+        say!("    all              {}", percent(&c.all));
+        say!("    fig9a-like       {}", percent(&c.fig9a_like));
+        say!("    anywhere         {}", percent(&c.anywhere));
+        for r in &c.regions {
+            say!("      {:<22} {}", r.region, percent(&r.errors));
+        }
+    }
+    say!(
+        "  wrote {} (use: wormesh predict --gait G --model {})",
+        a.output.display(),
+        a.output.display()
+    );
+    Ok(())
 }
 
 /// Options of `wormesh calibrate prototype`.
@@ -61,57 +167,7 @@ pub struct PrototypeArgs {
 pub fn run(cmd: &CalibrateCommand) -> Result<()> {
     let start = std::time::Instant::now();
     match cmd {
-        CalibrateCommand::Model(a) => {
-            let formation = wormesh_study::inputs::formation(a.formation.as_deref())?;
-            let source = a.engine.source()?;
-            let fit = calibrate_model(
-                &formation,
-                &source,
-                a.cycles,
-                &a.output,
-                &Bar::new(a.json),
-                &cancel(),
-            )?;
-            if a.json {
-                say!(
-                    "{}",
-                    serde_json::json!({
-                        "output": a.output.display().to_string(),
-                        "source": fit.model.source,
-                        "gaits": fit.gaits,
-                        "fitted": fit.fitted,
-                        "held_out": fit.held_out,
-                        "compared": fit.compared,
-                        "held_out_mean_error": fit.model.held_out_mean_error,
-                        "held_out_max_error": fit.model.held_out_max_error,
-                        "analytic_mean_error": fit.analytic_error.0,
-                        "analytic_max_error": fit.analytic_error.1,
-                    })
-                );
-                return Ok(());
-            }
-            say!(
-                "calibrate model: {} gaits ({} fitted, {} held out, {} of them moving faster than 5 % of the fastest) with the {} in {:.1} s",
-                fit.gaits,
-                fit.fitted,
-                fit.held_out,
-                fit.compared,
-                source.label(),
-                start.elapsed().as_secs_f64()
-            );
-            say!(
-                "  held-out error relative to the speed: calibrated mean {:.1} %, max {:.1} %; analytic no-slip mean {:.0} %, max {:.0} %",
-                100.0 * fit.model.held_out_mean_error.unwrap_or(f64::NAN),
-                100.0 * fit.model.held_out_max_error.unwrap_or(f64::NAN),
-                100.0 * fit.analytic_error.0,
-                100.0 * fit.analytic_error.1
-            );
-            say!(
-                "  wrote {} (use: wormesh predict --gait G --model {})",
-                a.output.display(),
-                a.output.display()
-            );
-        }
+        CalibrateCommand::Model(a) => return run_model(a),
         CalibrateCommand::Prototype(a) => {
             let fit = calibrate_prototype(&a.output, a.evaluations, &Bar::new(a.json), &cancel())?;
             if a.json {

@@ -2,9 +2,10 @@
 
 use crate::args::{stem, GaitArgs};
 use crate::say::say;
-use anyhow::{ensure, Context, Result};
+use anyhow::{bail, Context, Result};
 use std::path::PathBuf;
-use wormesh_core::kinematics::{calibrated, Calibrated, NoSlip, SideVelocityModel};
+use wormesh_core::kinematics::calibrated::OutsideDomain;
+use wormesh_core::kinematics::{Calibrated, NoSlip, SideVelocityModel};
 use wormesh_export::mm;
 use wormesh_export::summary::Provenance;
 use wormesh_study::jobs;
@@ -31,6 +32,10 @@ pub struct Args {
     /// the analytic no-slip one.
     #[arg(long)]
     pub model: Option<PathBuf>,
+    /// With `--model`: refuse (exit non-zero) a gait outside the gaits the model was
+    /// fitted on, or a model that records none, instead of warning.
+    #[arg(long, requires = "model")]
+    pub strict: bool,
     /// Print one JSON object instead of the text summary.
     #[arg(long)]
     pub json: bool,
@@ -45,15 +50,12 @@ fn load_model(path: &PathBuf) -> Result<Calibrated> {
             path.display()
         )
     })?;
-    ensure!(
-        m.is_compatible(),
-        "model file {}: {} f1 and {} f2 coefficients, this build expects {} and {}",
-        path.display(),
-        m.f1.len(),
-        m.f2.len(),
-        calibrated::F1_FEATURES,
-        calibrated::F2_FEATURES
-    );
+    if let Some(why) = m.incompatibility() {
+        bail!(
+            "model file {}: {why} (make it anew with `wormesh calibrate model`)",
+            path.display()
+        );
+    }
     Ok(m)
 }
 
@@ -61,6 +63,21 @@ fn load_model(path: &PathBuf) -> Result<Calibrated> {
 pub fn run(args: &Args) -> Result<()> {
     let (formation, gait) = args.gait.load()?;
     let calibrated = args.model.as_ref().map(load_model).transpose()?;
+    if let (Some(m), Some(path)) = (&calibrated, &args.model) {
+        if let Err(outside) = m.domain_check(&formation, &gait) {
+            let what = format!("model {}: {outside}", path.display());
+            if args.strict {
+                bail!("{what} (--strict)");
+            }
+            let then = match outside {
+                OutsideDomain::Unknown => " (--strict refuses such a model)",
+                OutsideDomain::Outside(_) => {
+                    "; the prediction extrapolates the fit (--strict refuses it)"
+                }
+            };
+            eprintln!("warning: {what}{then}");
+        }
+    }
     let model: &dyn SideVelocityModel = match &calibrated {
         Some(m) => m,
         None => &NoSlip,

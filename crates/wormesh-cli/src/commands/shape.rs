@@ -1,6 +1,7 @@
 //! `wormesh shape`: the mesh shape of a gait over one cycle, loops closed.
 
 use crate::args::{stem, GaitArgs};
+use crate::progress::Bar;
 use crate::say::say;
 use anyhow::Result;
 use std::path::PathBuf;
@@ -40,6 +41,7 @@ pub fn run(args: &Args) -> Result<()> {
         args.samples,
         (&out, args.force),
         Provenance::of_this_process(),
+        &Bar::new(args.json),
     )?;
     if args.json {
         say!("{}", serde_json::to_string(&s)?);

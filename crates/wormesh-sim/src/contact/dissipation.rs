@@ -3,7 +3,7 @@
 
 use super::stance::{orientation, orientation_derivatives, Stance};
 use super::{ContactModel, Element};
-use nalgebra::{Matrix3, Vector2, Vector3};
+use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
 
 /// One loaded contact of the friction balance.
 #[derive(Debug, Clone, Copy)]
@@ -70,18 +70,15 @@ pub fn min_dissipation(
     };
     let newton =
         |mut nu: Vector3<f64>, eps: f64, max_iter: usize| -> Option<(Vector3<f64>, bool)> {
+            let mut c0 = cost(&nu, eps);
             for _ in 0..max_iter {
                 let mut grad = Vector3::zeros();
                 let mut hess = Matrix3::zeros();
                 for c in &loaded {
                     let (force, jacobian) = law.tangential(c.element, c.load, c.slip(&nu), eps);
-                    let r = c.lever;
-                    // dD/du = -force; d u / d nu = [[1, 0, -r_y], [0, 1, r_x]].
-                    let g2 = -force;
-                    let h2 = -jacobian;
-                    let b = nalgebra::Matrix2x3::new(1.0, 0.0, -r.y, 0.0, 1.0, r.x);
-                    grad += b.transpose() * g2;
-                    hess += b.transpose() * h2 * b;
+                    // dD/du = -force, d2D/du2 = -jacobian; d u / d nu = [[1, 0, -r_y],
+                    // [0, 1, r_x]].
+                    add_projected(&mut grad, &mut hess, c.lever, -force, -jacobian);
                 }
                 if grad.norm() < 1e-12 * total {
                     return Some((nu, true));
@@ -90,13 +87,14 @@ pub fn min_dissipation(
                 let step = (hess + Matrix3::identity() * (1e-14 * trace))
                     .lu()
                     .solve(&(-grad))?;
-                let c0 = cost(&nu, eps);
                 let mut alpha = 1.0;
                 let mut moved = false;
                 for _ in 0..50 {
                     let trial = nu + step * alpha;
-                    if cost(&trial, eps) <= c0 + 1e-4 * alpha * grad.dot(&step) {
+                    let c1 = cost(&trial, eps);
+                    if c1 <= c0 + 1e-4 * alpha * grad.dot(&step) {
                         nu = trial;
+                        c0 = c1;
                         moved = true;
                         break;
                     }
@@ -125,6 +123,33 @@ pub fn min_dissipation(
     nu.iter()
         .all(|v| v.is_finite())
         .then(|| (nu, cost(&nu, 0.0)))
+}
+
+/// Adds B^T g and B^T h B to `grad` and `hess`, B = d u / d nu = [[1, 0, -r_y], [0, 1,
+/// r_x]] the slip's Jacobian for a contact at lever `r` (h symmetric).
+fn add_projected(
+    grad: &mut Vector3<f64>,
+    hess: &mut Matrix3<f64>,
+    r: Vector2<f64>,
+    g: Vector2<f64>,
+    h: Matrix2<f64>,
+) {
+    let (a, b, c) = (h[(0, 0)], 0.5 * (h[(0, 1)] + h[(1, 0)]), h[(1, 1)]);
+    grad[0] += g.x;
+    grad[1] += g.y;
+    grad[2] += -r.y * g.x + r.x * g.y;
+    let h02 = -a * r.y + b * r.x;
+    let h12 = -b * r.y + c * r.x;
+    let h22 = a * r.y * r.y - 2.0 * b * r.x * r.y + c * r.x * r.x;
+    hess[(0, 0)] += a;
+    hess[(0, 1)] += b;
+    hess[(1, 0)] += b;
+    hess[(1, 1)] += c;
+    hess[(0, 2)] += h02;
+    hess[(2, 0)] += h02;
+    hess[(1, 2)] += h12;
+    hess[(2, 1)] += h12;
+    hess[(2, 2)] += h22;
 }
 
 #[cfg(test)]

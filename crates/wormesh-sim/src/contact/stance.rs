@@ -86,6 +86,8 @@ fn orientation_second_derivatives(theta: f64, roll: f64, pitch: f64) -> [Matrix3
 /// about the centre of mass).
 struct Potential<'a> {
     terrain: &'a Terrain,
+    /// The ground's height where it is one plane (no lookup per point).
+    plane: Option<f64>,
     weight: f64,
     body: &'a ContactBody<'a>,
     x: f64,
@@ -105,71 +107,115 @@ pub struct ContactBody<'a> {
     pub elements: &'a [Element],
 }
 
-impl Potential<'_> {
-    fn depth(&self, o: &Vector3<f64>, z: f64) -> f64 {
-        self.terrain.height(self.x + o.x, self.y + o.y) - (z + o.z)
+/// The rows of the orientation and its derivatives that the vertical balance needs, at
+/// one stance u = (z, roll, pitch): a point's world offset is R p, its height z + (R p)_z,
+/// and d(R p)_z/d(roll, pitch) the rows of the derivatives times p.
+struct Rows {
+    /// R (the horizontal rows place the point on an uneven ground).
+    r: Matrix3<f64>,
+    /// Row z of dR/droll and dR/dpitch.
+    d_roll: Vector3<f64>,
+    d_pitch: Vector3<f64>,
+}
+
+impl Rows {
+    fn new(theta: f64, u: &Vector3<f64>) -> Self {
+        let (dr_roll, dr_pitch) = orientation_derivatives(theta, u[1], u[2]);
+        Self {
+            r: orientation(theta, u[1], u[2]).into_inner(),
+            d_roll: dr_roll.row(2).transpose(),
+            d_pitch: dr_pitch.row(2).transpose(),
+        }
     }
 
-    fn value(&self, u: &Vector3<f64>) -> f64 {
+    /// The point's height above the centre of mass, (R p)_z.
+    fn height(&self, p: &Vector3<f64>) -> f64 {
+        self.r[(2, 0)] * p.x + self.r[(2, 1)] * p.y + self.r[(2, 2)] * p.z
+    }
+
+    /// d(depth)/du with the sign of d(height)/du: (1, d(R p)_z/droll, d(R p)_z/dpitch).
+    fn lever(&self, p: &Vector3<f64>) -> Vector3<f64> {
+        Vector3::new(1.0, self.d_roll.dot(p), self.d_pitch.dot(p))
+    }
+}
+
+impl Potential<'_> {
+    /// Penetration of the point at body offset `p` for stance height `z`, m.
+    fn depth(&self, rows: &Rows, p: &Vector3<f64>, z: f64) -> f64 {
+        let ground = match self.plane {
+            Some(h) => h,
+            None => {
+                let (x, y) = (
+                    rows.r[(0, 0)] * p.x + rows.r[(0, 1)] * p.y + rows.r[(0, 2)] * p.z,
+                    rows.r[(1, 0)] * p.x + rows.r[(1, 1)] * p.y + rows.r[(1, 2)] * p.z,
+                );
+                self.terrain.height(self.x + x, self.y + y)
+            }
+        };
+        ground - (z + rows.height(p))
+    }
+
+    /// The value and the gradient.
+    fn value_gradient(&self, u: &Vector3<f64>) -> (f64, Vector3<f64>) {
         let law = self.terrain.contact();
-        let r = orientation(self.theta, u[1], u[2]);
+        let rows = Rows::new(self.theta, u);
         let mut v = self.weight * u[0];
+        let mut g = Vector3::new(self.weight, 0.0, 0.0);
         for (p, &e) in self.body.points.iter().zip(self.body.elements) {
-            let d = self.depth(&(r * p), u[0]);
+            let d = self.depth(&rows, p, u[0]);
             if d > 0.0 {
                 v += law.normal_energy(e, d);
+                g -= rows.lever(p) * law.normal_force(e, d, 0.0);
             }
         }
-        v
+        (v, g)
     }
 
-    /// The gradient, and with `rates` also its partial derivative in time.
-    fn gradient(
-        &self,
-        u: &Vector3<f64>,
-        rates: Option<&[Vector3<f64>]>,
-    ) -> (Vector3<f64>, Vector3<f64>) {
+    /// The gradient's partial derivative in time for contact point rates `rates` (body
+    /// frame).
+    fn gradient_rate(&self, u: &Vector3<f64>, rates: &[Vector3<f64>]) -> Vector3<f64> {
         let law = self.terrain.contact();
-        let r = orientation(self.theta, u[1], u[2]).into_inner();
-        let (dr_roll, dr_pitch) = orientation_derivatives(self.theta, u[1], u[2]);
-        let mut g = Vector3::new(self.weight, 0.0, 0.0);
+        let rows = Rows::new(self.theta, u);
         let mut gt = Vector3::zeros();
-        for (i, (p, &e)) in self.body.points.iter().zip(self.body.elements).enumerate() {
-            let d = self.depth(&(r * p), u[0]);
+        for ((p, &e), v) in self.body.points.iter().zip(self.body.elements).zip(rates) {
+            let d = self.depth(&rows, p, u[0]);
             if d <= 0.0 {
                 continue;
             }
-            let a = Vector3::new(1.0, (dr_roll * p).z, (dr_pitch * p).z);
-            let force = law.normal_force(e, d, 0.0);
-            g -= a * force;
-            if let Some(rates) = rates {
-                let v = rates[i];
-                let d_dot = -(r * v).z;
-                let a_dot = Vector3::new(0.0, (dr_roll * v).z, (dr_pitch * v).z);
-                gt -= a * (law.normal_stiffness(e, d) * d_dot) + a_dot * force;
-            }
+            let d_dot = -rows.height(v);
+            let a_dot = Vector3::new(0.0, rows.d_roll.dot(v), rows.d_pitch.dot(v));
+            gt -= rows.lever(p) * (law.normal_stiffness(e, d) * d_dot)
+                + a_dot * law.normal_force(e, d, 0.0);
         }
-        (g, gt)
+        gt
     }
 
     /// The Hessian: sum k a a^T - sum N d2(o_z)/du2 over penetrating points (k the
     /// contact stiffness, N the normal force).
     fn hessian(&self, u: &Vector3<f64>) -> Matrix3<f64> {
         let law = self.terrain.contact();
-        let r = orientation(self.theta, u[1], u[2]).into_inner();
-        let (dr_roll, dr_pitch) = orientation_derivatives(self.theta, u[1], u[2]);
+        let rows = Rows::new(self.theta, u);
         let [rr, rp, pp] = orientation_second_derivatives(self.theta, u[1], u[2]);
+        let (rr, rp, pp) = (rr.row(2), rp.row(2), pp.row(2));
         let mut m = Matrix3::zeros();
         for (p, &e) in self.body.points.iter().zip(self.body.elements) {
-            let d = self.depth(&(r * p), u[0]);
+            let d = self.depth(&rows, p, u[0]);
             if d <= 0.0 {
                 continue;
             }
-            let a = Vector3::new(1.0, (dr_roll * p).z, (dr_pitch * p).z);
-            m += a * a.transpose() * law.normal_stiffness(e, d);
-            let (hrr, hrp, hpp) = ((rr * p).z, (rp * p).z, (pp * p).z);
-            m -= Matrix3::new(0.0, 0.0, 0.0, 0.0, hrr, hrp, 0.0, hrp, hpp)
-                * law.normal_force(e, d, 0.0);
+            let a = rows.lever(p);
+            let k = law.normal_stiffness(e, d);
+            let n = law.normal_force(e, d, 0.0);
+            let (hrr, hrp, hpp) = ((rr * p)[0], (rp * p)[0], (pp * p)[0]);
+            for i in 0..3 {
+                for j in 0..3 {
+                    m[(i, j)] += k * a[i] * a[j];
+                }
+            }
+            m[(1, 1)] -= n * hrr;
+            m[(1, 2)] -= n * hrp;
+            m[(2, 1)] -= n * hrp;
+            m[(2, 2)] -= n * hpp;
         }
         m
     }
@@ -202,6 +248,7 @@ pub fn stand_with_rates(
     let points = body.points;
     let pot = Potential {
         terrain,
+        plane: terrain.ground().plane_height(),
         weight,
         body,
         x,
@@ -221,14 +268,14 @@ pub fn stand_with_rates(
     };
     let tolerance = 1e-12 * weight;
     let mut iterations = 0;
-    let mut g = pot.gradient(&u, None).0;
+    let (mut v0, mut g) = pot.value_gradient(&u);
     while g.norm() > tolerance && iterations < 200 {
         iterations += 1;
         if (g[0] - weight).abs() < 1e-300 {
             // Nothing touches: lower the body until it does.
             let k = law.normal_stiffness(Element::CmBottom, 0.0);
             u[0] -= weight / (k * points.len() as f64) + 1e-4;
-            g = pot.gradient(&u, None).0;
+            (v0, g) = pot.value_gradient(&u);
             continue;
         }
         let hess = pot.hessian(&u);
@@ -242,15 +289,15 @@ pub fn stand_with_rates(
                     .solve(&(-g))
             }
         };
-        let v0 = pot.value(&u);
         let slope = g.dot(&step);
         let mut alpha = 1.0;
         let mut accepted = false;
         for _ in 0..60 {
             let trial = u + step * alpha;
-            let gt = pot.gradient(&trial, None).0;
-            if pot.value(&trial) <= v0 + 1e-4 * alpha * slope || gt.norm() < 0.5 * g.norm() {
+            let (vt, gt) = pot.value_gradient(&trial);
+            if vt <= v0 + 1e-4 * alpha * slope || gt.norm() < 0.5 * g.norm() {
                 u = trial;
+                v0 = vt;
                 g = gt;
                 accepted = true;
                 break;
@@ -266,13 +313,13 @@ pub fn stand_with_rates(
         return None;
     }
     let u_dot = match rates {
-        Some(_) => {
-            let (_, gt) = pot.gradient(&u, rates);
+        Some(rates) => {
+            let gt = pot.gradient_rate(&u, rates);
             pot.hessian(&u).lu().solve(&(-gt))?
         }
         None => Vector3::zeros(),
     };
-    let r = orientation(theta, u[1], u[2]);
+    let rows = Rows::new(theta, &u);
     let mut stance = Stance {
         z: u[0],
         roll: u[1],
@@ -281,8 +328,8 @@ pub fn stand_with_rates(
         ..Default::default()
     };
     for (p, &e) in points.iter().zip(body.elements) {
-        let o = r * p;
-        let depth = pot.depth(&o, u[0]);
+        let o = rows.r * p;
+        let depth = pot.depth(&rows, p, u[0]);
         stance.normals.push(law.normal_force(e, depth, 0.0));
         stance.max_depth = stance.max_depth.max(depth);
         stance.offsets.push(o);
@@ -316,6 +363,7 @@ mod tests {
         };
         let pot = Potential {
             terrain: &t,
+            plane: None,
             weight: 20.0,
             body: &body,
             x: 0.0,
@@ -330,7 +378,7 @@ mod tests {
             up[c] += h;
             let mut um = u;
             um[c] -= h;
-            let fd = (pot.gradient(&up, None).0 - pot.gradient(&um, None).0) / (2.0 * h);
+            let fd = (pot.value_gradient(&up).1 - pot.value_gradient(&um).1) / (2.0 * h);
             assert!(
                 (fd - an.column(c)).norm() < 1e-4 * an.norm(),
                 "{fd} vs {}",

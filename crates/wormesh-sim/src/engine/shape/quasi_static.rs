@@ -20,7 +20,8 @@ pub struct QuasiStatic<'a> {
     eps_min: f64,
     pose: Pose2,
     stance: (f64, f64, f64),
-    mid_stance: Option<(f64, f64, f64)>,
+    /// The last step's midpoint stance and its rate, the next step's starting guess.
+    mid_stance: Option<((f64, f64, f64), Vector3<f64>)>,
     /// World twist of the last step (V_X, V_Y, omega).
     twist: Vector3<f64>,
 }
@@ -93,7 +94,11 @@ impl Engine for QuasiStatic<'_> {
         } = &mut self.body;
         let terrain: &Terrain = terrain;
         models.eval(schedule, t_mid, Part::Points, sample);
-        let guess = self.mid_stance.unwrap_or(self.stance);
+        // The last midpoint's stance carried on by its rate over the step between them.
+        let guess = match self.mid_stance {
+            Some((m, rate)) => (m.0 + dt * rate[0], m.1 + dt * rate[1], m.2 + dt * rate[2]),
+            None => self.stance,
+        };
         let body = ContactBody {
             mass: models.mass(),
             points: &sample.points,
@@ -107,7 +112,7 @@ impl Engine for QuasiStatic<'_> {
             .ok_or_else(|| {
                 SimError::unstable(t_mid, "no vertical balance (the mesh cannot stand)")
             })?;
-        self.mid_stance = Some((s.z, s.roll, s.pitch));
+        self.mid_stance = Some(((s.z, s.roll, s.pitch), u_dot));
         let drifts = drift_velocities(&sample.points, &sample.point_rates, theta_mid, &s, &u_dot);
         let contacts: Vec<FrictionContact> = s
             .normals
