@@ -21,7 +21,8 @@ pub fn cancel() -> Cancel {
         .clone()
 }
 
-/// A progress bar on standard error, drawn once the work has taken a second.
+/// A progress bar on standard error, drawn once the work has taken a second; a stage of
+/// no known length (`total` 0) gets a spinner with the time it has taken.
 pub struct Bar {
     bar: Mutex<Option<(ProgressBar, Instant)>>,
     quiet: bool,
@@ -39,6 +40,23 @@ impl Bar {
 
 impl Progress for Bar {
     fn start(&self, what: &str, total: u64) {
+        if total == 0 {
+            let target = if self.quiet {
+                ProgressDrawTarget::hidden()
+            } else {
+                ProgressDrawTarget::stderr()
+            };
+            let spinner = ProgressBar::with_draw_target(None, target);
+            spinner.set_style(
+                ProgressStyle::with_template(&format!("{{spinner}} {what} ({{elapsed}})"))
+                    .unwrap_or_else(|_| ProgressStyle::default_spinner()),
+            );
+            spinner.enable_steady_tick(std::time::Duration::from_millis(250));
+            if let Ok(mut slot) = self.bar.lock() {
+                *slot = Some((spinner, Instant::now()));
+            }
+            return;
+        }
         let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::hidden());
         bar.set_style(
             ProgressStyle::with_template(&format!(

@@ -121,13 +121,18 @@ pub fn simulate(
         cycles: job.cycles,
         dt: job.dt,
     };
+    // The set-up (the shape engine's body model: closed shapes over a cycle, 40 s for a
+    // 6x6 mesh; the rapier engine's world) has no steps to count.
+    progress.start("setting up the engine", 0);
     let sim = Simulation::new(
         formation,
         Box::new(gait.clone()),
         &job.terrain,
         &job.engine,
         run,
-    )?;
+    );
+    progress.finish();
+    let sim = sim?;
     if sim.total_steps() as f64 > MAX_SAMPLES {
         return Err(StudyError::out_of_range(
             "--cycles / --dt",

@@ -7,7 +7,7 @@ use std::sync::Arc;
 
 /// An observer of long work.
 pub trait Progress: Sync {
-    /// The work `what` begins, `total` units long.
+    /// The work `what` begins, `total` units long (0: a stage that cannot be counted).
     fn start(&self, _what: &str, _total: u64) {}
     /// `n` more units are done.
     fn advance(&self, _n: u64) {}
