@@ -103,20 +103,25 @@ pub fn write_trajectory(path: &Path, tr: &Trajectory) -> Result<(), ExportError>
 mod tests {
     use super::*;
 
+    /// `push_fixed6` writes `v` as `{:.6}` does, to the digit, but for the sign of values
+    /// that round to zero.
+    fn assert_as_standard(v: f64) {
+        let mut s = String::new();
+        push_fixed6(&mut s, v);
+        let want = format!("{v:.6}");
+        assert_eq!(
+            s.trim_start_matches('-'),
+            want.trim_start_matches('-'),
+            "{v:e}"
+        );
+    }
+
     #[test]
     fn six_decimals_as_the_standard_formatter_writes_them() {
         for v in [
             0.0, 1.0, -1.0, 0.5e-6, 123.456789, -0.001, 1e-7, -1e-7, 98765.4321, 1e12, -3.25e-4,
         ] {
-            let mut s = String::new();
-            push_fixed6(&mut s, v);
-            let want = format!("{v:.6}");
-            // The same to the digit, but for the sign of values that round to zero.
-            assert_eq!(
-                s.trim_start_matches('-'),
-                want.trim_start_matches('-'),
-                "{v}"
-            );
+            assert_as_standard(v);
         }
         let mut s = String::new();
         push_fixed6(&mut s, f64::NAN);
@@ -139,14 +144,7 @@ mod tests {
             } else {
                 v
             };
-            let mut s = String::new();
-            push_fixed6(&mut s, v);
-            let want = format!("{v:.6}");
-            assert_eq!(
-                s.trim_start_matches('-'),
-                want.trim_start_matches('-'),
-                "{v:e}"
-            );
+            assert_as_standard(v);
         }
     }
 }
