@@ -182,3 +182,136 @@ fn predict_model_without_a_domain_warns_that_it_is_unknown() {
     );
     assert!(err.contains("records no domain"), "{err}");
 }
+
+/// The test model of [`model_with_domain`] with `edit` applied, written to `name`.
+fn edited_model(dir: &Path, name: &str, edit: impl FnOnce(&mut serde_json::Value)) {
+    let text = std::fs::read_to_string(dir.join("m.json")).unwrap();
+    let mut model: serde_json::Value = serde_json::from_str(&text).unwrap();
+    edit(&mut model);
+    std::fs::write(dir.join(name), model.to_string()).unwrap();
+}
+
+#[test]
+fn a_model_that_predicts_an_unphysical_velocity_is_refused_and_writes_nothing() {
+    // Was: exit 0, `v_y -inf mm/s` printed and -inf in trajectory.csv (coefficients
+    // 1e308), or 1e202 mm/s written as a number (coefficients 1e200).
+    let dir = scratch("domain-inf");
+    model_with_domain(&dir);
+    edited_model(&dir, "huge.json", |m| {
+        m["f1"] = serde_json::json!(vec![1e308; 35])
+    });
+    let err = failure(
+        &dir,
+        &[
+            "predict",
+            "--gait",
+            "fig9a",
+            "--model",
+            "huge.json",
+            "--out",
+            "inf",
+        ],
+    );
+    assert!(err.contains("beyond any physical range"), "{err}");
+    assert!(!dir.join("inf/trajectory.csv").exists());
+    assert!(!dir.join("inf/summary.json").exists());
+}
+
+#[test]
+fn a_model_with_a_corrupt_domain_is_refused_naming_the_field() {
+    // Was: a nonsense range in the warning (min above max), or --strict passing a gait
+    // whose sigma the model never ran (empty sigmas).
+    let dir = scratch("domain-corrupt");
+    model_with_domain(&dir);
+    let cases: [(&str, &str, serde_json::Value); 4] = [
+        ("minmax.json", "a_v", serde_json::json!([0.8, 0.04])),
+        ("sigmas.json", "sigmas", serde_json::json!([])),
+        ("betas.json", "betas", serde_json::json!([1e308, -1e308])),
+        ("w.json", "w", serde_json::json!(-1.0)),
+    ];
+    for (file, field, value) in cases {
+        edited_model(&dir, file, |m| m["domain"][field] = value);
+        let err = failure(
+            &dir,
+            &["predict", "--gait", "fig9a", "--model", file, "--strict"],
+        );
+        assert!(err.contains(&format!("`domain.{field}`")), "{file}: {err}");
+    }
+}
+
+#[test]
+fn a_predict_rerun_with_another_model_is_refused() {
+    // Was: the same folder silently overwritten with the other model's results.
+    let dir = scratch("domain-rerun");
+    model_with_domain(&dir);
+    edited_model(&dir, "other.json", |m| {
+        m["f2"] = serde_json::json!(vec![1e-3; 24])
+    });
+    let args = |model: &'static str| {
+        [
+            "predict", "--gait", "fig9a", "--model", model, "--out", "run",
+        ]
+    };
+    let out = wormesh(&dir, &args("m.json"));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let out = wormesh(&dir, &args("m.json"));
+    assert!(
+        out.status.success(),
+        "the same rerun: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let err = failure(&dir, &args("other.json"));
+    assert!(err.contains("model") && err.contains("--force"), "{err}");
+}
+
+#[test]
+fn calibrate_model_checks_engine_settings_and_output_before_claiming_the_folder() {
+    // Was: a bad --substep wrote a failed run.json first, so the corrected command was
+    // refused as "other settings"; `-o DIR/` claimed DIR's parent, and `-o` naming a
+    // folder failed only after the whole fit.
+    let dir = scratch("calibrate-early");
+    let err = failure(
+        &dir,
+        &[
+            "calibrate",
+            "model",
+            "--grid",
+            "reduced",
+            "--random-gaits",
+            "0",
+            "--engine",
+            "rapier",
+            "--substep",
+            "0",
+            "-o",
+            "z/m.json",
+        ],
+    );
+    assert!(err.contains("substep"), "{err}");
+    assert!(!dir.join("z").exists(), "a folder was claimed");
+    std::fs::create_dir_all(dir.join("a/b")).unwrap();
+    for output in ["a/b", "a/b/"] {
+        let err = failure(
+            &dir,
+            &[
+                "calibrate",
+                "model",
+                "--grid",
+                "reduced",
+                "--random-gaits",
+                "0",
+                "-o",
+                output,
+            ],
+        );
+        assert!(
+            err.contains("--output") && err.contains("not a folder"),
+            "{output}: {err}"
+        );
+    }
+    assert!(!dir.join("a/run.json").exists() && !dir.join("a/b/run.json").exists());
+}

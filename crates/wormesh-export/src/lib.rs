@@ -32,12 +32,12 @@ use thiserror::Error;
 #[derive(Debug, Error)]
 pub enum ExportError {
     /// A file or folder could not be written.
-    #[error("writing {path}: {source}")]
+    #[error("writing {path}: {error}")]
     Io {
         /// The path.
         path: PathBuf,
-        /// Why.
-        source: std::io::Error,
+        /// Why (in the message, so not also a source: the chain names it once).
+        error: std::io::Error,
     },
     /// A model that the format cannot describe (a URDF of a looped mesh, say).
     #[error("{0}")]
@@ -54,10 +54,10 @@ pub enum ExportError {
 
 impl ExportError {
     /// An I/O error at `path`.
-    pub fn io(path: &Path, source: std::io::Error) -> Self {
+    pub fn io(path: &Path, error: std::io::Error) -> Self {
         Self::Io {
             path: path.to_path_buf(),
-            source,
+            error,
         }
     }
 }

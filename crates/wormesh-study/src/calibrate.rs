@@ -660,6 +660,17 @@ pub fn calibrate_model(
 ) -> Result<ModelFit, StudyError> {
     check_source(&job.source)?;
     job.options.validate()?;
+    if let Some(engine) = job.source.engine() {
+        engine.check(&job.formation)?;
+    }
+    let text = job.output.to_string_lossy();
+    if job.output.is_dir() || text.ends_with('/') || text.ends_with(std::path::MAIN_SEPARATOR) {
+        return Err(StudyError::out_of_range(
+            "--output",
+            job.output.display(),
+            "a file path for the model's JSON (such as out/calibrate/model/model.json), not a folder",
+        ));
+    }
     let dir = match job.output.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => PathBuf::from("."),

@@ -24,12 +24,12 @@ pub enum StudyError {
     #[error(transparent)]
     Export(#[from] ExportError),
     /// A file that could not be read.
-    #[error("reading {path}: {source}")]
+    #[error("reading {path}: {error}")]
     Read {
         /// The file.
         path: PathBuf,
-        /// Why.
-        source: std::io::Error,
+        /// Why (in the message, so not also a source: the chain names it once).
+        error: std::io::Error,
     },
     /// A setting out of its range.
     #[error("`{field}` = {value} is out of range: allowed {allowed}")]
@@ -48,12 +48,12 @@ pub enum StudyError {
     #[error("interrupted; {0}")]
     Interrupted(String),
     /// An error while doing something named.
-    #[error("{what}: {source}")]
+    #[error("{what}: {error}")]
     In {
         /// What was being done (`gait file g.toml`, `sweep point beta=...`).
         what: String,
-        /// The error.
-        source: Box<StudyError>,
+        /// The error (in the message, so not also a source: the chain names it once).
+        error: Box<StudyError>,
     },
 }
 
@@ -78,7 +78,7 @@ impl<T, E: Into<StudyError>> Context<T> for Result<T, E> {
     fn context(self, what: impl FnOnce() -> String) -> Result<T, StudyError> {
         self.map_err(|e| StudyError::In {
             what: what(),
-            source: Box::new(e.into()),
+            error: Box::new(e.into()),
         })
     }
 }

@@ -8,9 +8,9 @@ use wormesh_core::{Formation, Gait, GaitSpec};
 use wormesh_sim::{Terrain, TerrainSpec};
 
 fn read(path: &str) -> Result<String, StudyError> {
-    std::fs::read_to_string(path).map_err(|source| StudyError::Read {
+    std::fs::read_to_string(path).map_err(|error| StudyError::Read {
         path: path.into(),
-        source,
+        error,
     })
 }
 

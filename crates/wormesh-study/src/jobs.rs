@@ -350,6 +350,14 @@ pub fn predict(
     )?;
     let result = (|| {
         let p = kinematic_prediction(formation, gait, model, cycles, samples_per_cycle);
+        // The inertial engine's runaway limits: 10 m/s, 100 rad/s.
+        let t = &p.twist;
+        if !(t.v_x.hypot(t.v_y) <= 10.0 && t.omega.abs() <= 100.0) {
+            return Err(StudyError::Invalid(format!(
+                "the {} model predicts a body velocity beyond any physical range (v_x = {:e}, v_y = {:e} m/s, omega = {:e} rad/s; allowed: a speed up to 10 m/s, a turn up to 100 rad/s): its coefficients are not a model of this robot; nothing written",
+                p.model, t.v_x, t.v_y, t.omega
+            )));
+        }
         let csv = out.join("trajectory.csv");
         write_trajectory(&csv, &p.trajectory)?;
         folder.wrote(&csv)?;

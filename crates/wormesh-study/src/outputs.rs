@@ -121,9 +121,9 @@ impl RunFolder {
         let path = dir.join(RECORD);
         let mut resumed = false;
         if path.is_file() {
-            let text = std::fs::read_to_string(&path).map_err(|source| StudyError::Read {
+            let text = std::fs::read_to_string(&path).map_err(|error| StudyError::Read {
                 path: path.clone(),
-                source,
+                error,
             })?;
             let old: Option<RunRecord> = serde_json::from_str(&text).ok();
             let same = old
@@ -265,6 +265,32 @@ mod tests {
         assert_eq!(safe_name("table4 (sigma=1.5pi)"), "table4_sigma=1.5pi");
         assert_eq!(safe_name(".."), "gait");
         assert_eq!(safe_name(&"x".repeat(200)).len(), 80);
+    }
+
+    #[test]
+    fn an_identical_rerun_is_not_refused_whatever_its_numbers() {
+        // Was: `calibrate model` refused its own identical rerun (`calibration.grid.a_h
+        // differ`): run.json's numbers read back one bit off without exact float parsing.
+        let dir = std::env::temp_dir().join(format!("wormesh-rerun-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let p = Provenance::new(vec!["test".into()]);
+        let numbers: Vec<f64> = (1..2000)
+            .map(|k| 0.12 * std::f64::consts::PI * k as f64 / 7.0 + 1e-9 / k as f64)
+            .collect();
+        let settings = json!({ "values": numbers });
+        for _ in 0..2 {
+            let mut f = RunFolder::claim(
+                &dir,
+                "calibrate model",
+                settings.clone(),
+                p.clone(),
+                Rerun::Replace,
+                false,
+            )
+            .unwrap();
+            f.end(Status::Finished, None).unwrap();
+        }
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]

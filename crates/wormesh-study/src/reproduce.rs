@@ -151,6 +151,9 @@ pub fn reproduce(
     progress: &dyn Progress,
     cancel: &Cancel,
 ) -> Result<Reproduction, StudyError> {
+    for engine in job.sources.iter().filter_map(Source::engine) {
+        engine.check(&job.formation)?;
+    }
     let settings = serde_json::json!({
         "formation": FormationRecord::of(&job.formation),
         "terrain": TerrainRecord::of(&job.terrain),

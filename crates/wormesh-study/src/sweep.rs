@@ -313,9 +313,9 @@ fn read_rows(csv_path: &Path, header: &[String]) -> Result<(Rows, Option<usize>)
         ))
     };
     let mut rows = BTreeMap::new();
-    let text = std::fs::read_to_string(csv_path).map_err(|source| StudyError::Read {
+    let text = std::fs::read_to_string(csv_path).map_err(|error| StudyError::Read {
         path: csv_path.to_path_buf(),
-        source,
+        error,
     })?;
     let mut r = csv::ReaderBuilder::new()
         .flexible(true)
@@ -413,7 +413,10 @@ pub fn sweep(
         }
         idx
     };
-    // Every gait of the grid must be valid before anything runs.
+    // The engine's settings and every gait of the grid must be valid before anything runs.
+    if let Some(engine) = job.source.engine() {
+        engine.check(&job.formation)?;
+    }
     for n in 0..total {
         point_job(job, &base, friction, &point(n))?;
     }

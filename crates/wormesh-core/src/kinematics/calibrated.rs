@@ -325,6 +325,43 @@ pub struct Domain {
     pub rate_independent: bool,
 }
 
+impl Domain {
+    /// Why a domain read from a file cannot be one, if it cannot: each field's range
+    /// (`domain.a_v` = [0.8, 0.04]: its smallest above its largest).
+    fn invalid(&self) -> Option<String> {
+        for (name, [lo, hi]) in [("a_v", self.a_v), ("yaw", self.yaw)] {
+            if !(lo.is_finite() && hi.is_finite() && 0.0 <= lo && lo <= hi && hi <= PI) {
+                return Some(format!(
+                    "`domain.{name}` = [{lo}, {hi}]: a range of amplitudes in [0, pi] rad, the smallest first"
+                ));
+            }
+        }
+        let increasing = self.betas.windows(2).all(|b| b[0] < b[1]);
+        if self.betas.is_empty()
+            || !increasing
+            || !self.betas.iter().all(|b| (0.0..TAU).contains(b))
+        {
+            return Some(format!(
+                "`domain.betas` = {:?}: one or more increasing values in [0, 2 pi)",
+                self.betas
+            ));
+        }
+        if self.sigmas.is_empty() || !self.sigmas.iter().all(|s| (0.0..TAU).contains(s)) {
+            return Some(format!(
+                "`domain.sigmas` = {:?}: one or more values in [0, 2 pi)",
+                self.sigmas
+            ));
+        }
+        if self.jms_per_chain == 0 {
+            return Some("`domain.jms_per_chain` = 0: at least 1".into());
+        }
+        if !(self.w.is_finite() && self.w > 0.0) {
+            return Some(format!("`domain.w` = {}: a positive rate, rad/s", self.w));
+        }
+        None
+    }
+}
+
 /// Why a gait is not inside a model's [`Domain`].
 #[derive(Debug, Clone, PartialEq)]
 pub enum OutsideDomain {
@@ -615,7 +652,7 @@ impl Calibrated {
         if !self.f1.iter().chain(&self.f2).all(|c| c.is_finite()) {
             return Some("a coefficient that is not a finite number".into());
         }
-        None
+        self.domain.as_ref().and_then(Domain::invalid)
     }
 
     /// Whether the model can be used ([`Calibrated::incompatibility`] is `None`).
@@ -687,9 +724,25 @@ impl Calibrated {
     }
 }
 
+impl Calibrated {
+    /// A fingerprint of what decides the model's predictions (features, coefficients,
+    /// domain): FNV-1a of their exact text, so two model files with the same source label
+    /// but other numbers are told apart (a rerun with another model is not the same run).
+    pub fn fingerprint(&self) -> String {
+        let text = format!(
+            "{:?}{:?}{:?}{:?}",
+            self.features, self.f1, self.f2, self.domain
+        );
+        let hash = text.bytes().fold(0xcbf2_9ce4_8422_2325_u64, |h, b| {
+            (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+        });
+        format!("{hash:016x}")
+    }
+}
+
 impl SideVelocityModel for Calibrated {
     fn name(&self) -> String {
-        format!("calibrated ({})", self.source)
+        format!("calibrated ({}; model {})", self.source, self.fingerprint())
     }
 
     fn f1(&self, c: &ChainWave) -> f64 {

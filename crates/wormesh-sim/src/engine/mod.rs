@@ -93,12 +93,26 @@ impl EngineConfig {
         }
     }
 
-    /// The engine for `formation` on `terrain`.
+    /// The engine for `formation` on `terrain` ([`EngineConfig::check`] first).
     pub fn build<'a>(
         &self,
         formation: &'a Formation,
         terrain: &'a Terrain,
     ) -> Result<Box<dyn Engine + 'a>, SimError> {
+        self.check(formation)?;
+        Ok(match self {
+            Self::QuasiStatic(c) => Box::new(shape::QuasiStatic::new(formation, terrain, c)),
+            Self::Inertial(c) => Box::new(shape::Inertial::new(formation, terrain, c)),
+            Self::Rapier(c) => Box::new(rapier::Rapier::new(formation, terrain, c)?),
+        })
+    }
+
+    /// Whether these settings can run `formation`, checked before any work: the
+    /// settings' ranges, and the formation's size for the shape engine.
+    pub fn check(&self, formation: &Formation) -> Result<(), SimError> {
+        if let Self::Rapier(c) = self {
+            c.check()?;
+        }
         let cms = formation.cells().len();
         if !matches!(self, Self::Rapier(_)) && cms > wormesh_core::shape::MAX_SHAPE_CMS {
             return Err(SimError::Config {
@@ -110,10 +124,6 @@ impl EngineConfig {
                 ),
             });
         }
-        Ok(match self {
-            Self::QuasiStatic(c) => Box::new(shape::QuasiStatic::new(formation, terrain, c)),
-            Self::Inertial(c) => Box::new(shape::Inertial::new(formation, terrain, c)),
-            Self::Rapier(c) => Box::new(rapier::Rapier::new(formation, terrain, c)?),
-        })
+        Ok(())
     }
 }

@@ -81,7 +81,8 @@ impl RapierConfig {
         dt.min(period / 240.0)
     }
 
-    fn check(&self) -> Result<(), SimError> {
+    /// The settings' ranges, checked before any work.
+    pub(crate) fn check(&self) -> Result<(), SimError> {
         let range = |field: &str, v: f64, lo: f64, hi: f64, unit: &str| {
             if v.is_finite() && v >= lo && v <= hi {
                 Ok(())
