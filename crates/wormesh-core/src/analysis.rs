@@ -55,8 +55,9 @@ impl MotionSummary {
     }
 }
 
-/// Linear interpolation of body `b`'s position at time `t` (clamped to the samples).
-pub fn position_at(tr: &Trajectory, b: usize, t: f64) -> [f64; 2] {
+/// The samples k - 1 and k around time `t` and the fraction of the way from one to the
+/// other (clamped to the samples).
+fn bracket(tr: &Trajectory, t: f64) -> (usize, f64) {
     let k =
         tr.t.partition_point(|&s| s <= t)
             .clamp(1, tr.len().max(2) - 1);
@@ -66,21 +67,19 @@ pub fn position_at(tr: &Trajectory, b: usize, t: f64) -> [f64; 2] {
     } else {
         0.0
     };
+    (k, a)
+}
+
+/// Linear interpolation of body `b`'s position at time `t` (clamped to the samples).
+pub fn position_at(tr: &Trajectory, b: usize, t: f64) -> [f64; 2] {
+    let (k, a) = bracket(tr, t);
     let (p, q) = (tr.row(k - 1)[b], tr.row(k)[b]);
     [p[0] + a * (q[0] - p[0]), p[1] + a * (q[1] - p[1])]
 }
 
 /// The heading at time `t`, linearly interpolated (clamped to the samples), rad.
 pub fn heading_at(tr: &Trajectory, t: f64) -> f64 {
-    let k =
-        tr.t.partition_point(|&s| s <= t)
-            .clamp(1, tr.len().max(2) - 1);
-    let (t0, t1) = (tr.t[k - 1], tr.t[k]);
-    let a = if t1 > t0 {
-        ((t - t0) / (t1 - t0)).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
+    let (k, a) = bracket(tr, t);
     tr.heading[k - 1] + a * (tr.heading[k] - tr.heading[k - 1])
 }
 

@@ -663,8 +663,11 @@ pub fn calibrate_model(
     if let Some(engine) = job.source.engine() {
         engine.check(&job.formation)?;
     }
-    let text = job.output.to_string_lossy();
-    if job.output.is_dir() || text.ends_with('/') || text.ends_with(std::path::MAIN_SEPARATOR) {
+    let names_a_folder = job
+        .output
+        .to_string_lossy()
+        .ends_with(std::path::is_separator);
+    if job.output.is_dir() || names_a_folder {
         return Err(StudyError::out_of_range(
             "--output",
             job.output.display(),

@@ -19,6 +19,7 @@ use wormesh_export::summary::{
 };
 use wormesh_export::trajectory::{write_trajectory, TrajectoryWriter};
 use wormesh_export::{mm, plot, write_file};
+use wormesh_sim::engine::{RUNAWAY_SPEED, RUNAWAY_SPIN};
 use wormesh_sim::{EngineConfig, RunConfig, Simulation, Terrain};
 
 /// A simulation of one gait.
@@ -350,11 +351,11 @@ pub fn predict(
     )?;
     let result = (|| {
         let p = kinematic_prediction(formation, gait, model, cycles, samples_per_cycle);
-        // The inertial engine's runaway limits: 10 m/s, 100 rad/s.
+        // The engines' runaway limits.
         let t = &p.twist;
-        if !(t.v_x.hypot(t.v_y) <= 10.0 && t.omega.abs() <= 100.0) {
+        if !(t.v_x.hypot(t.v_y) <= RUNAWAY_SPEED && t.omega.abs() <= RUNAWAY_SPIN) {
             return Err(StudyError::Invalid(format!(
-                "the {} model predicts a body velocity beyond any physical range (v_x = {:e}, v_y = {:e} m/s, omega = {:e} rad/s; allowed: a speed up to 10 m/s, a turn up to 100 rad/s): its coefficients are not a model of this robot; nothing written",
+                "the {} model predicts a body velocity beyond any physical range (v_x = {:e}, v_y = {:e} m/s, omega = {:e} rad/s; allowed: a speed up to {RUNAWAY_SPEED} m/s, a turn up to {RUNAWAY_SPIN} rad/s): its coefficients are not a model of this robot; nothing written",
                 p.model, t.v_x, t.v_y, t.omega
             )));
         }

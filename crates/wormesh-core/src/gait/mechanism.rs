@@ -249,18 +249,28 @@ mod tests {
         assert!(Mechanism::Linear.motor_from_joint(0.1, 0.2).is_none());
     }
 
-    #[test]
-    fn ideal_motor_targets_give_the_gait_wave_with_sigma_half_pi() {
-        let (a_v, a_h, phase, w) = (0.24 * PI, 0.12 * PI, 1.5 * PI, 0.05 * PI);
-        let m = MotorWave::for_joint(Mechanism::Ideal, a_v, a_h, phase).unwrap();
+    /// The ideal mechanism's joint angles from the motor targets of `m` follow the gait
+    /// wave with yaw lead `sigma`.
+    fn assert_gives_the_wave(
+        m: &MotorWave,
+        (a_v, a_h, phase, w): (f64, f64, f64, f64),
+        sigma: f64,
+    ) {
         for k in 0..20 {
             let t = k as f64 * 1.7;
             let (p1, p2) = m.targets(w, t);
             let (pitch, yaw) = MotorWave::ideal_joint_angles(p1, p2);
             let x = w * t + phase;
             assert!((pitch - a_v * x.sin()).abs() < 1e-12);
-            assert!((yaw - a_h * (x + FRAC_PI_2).sin()).abs() < 1e-12);
+            assert!((yaw - a_h * (x + sigma).sin()).abs() < 1e-12);
         }
+    }
+
+    #[test]
+    fn ideal_motor_targets_give_the_gait_wave_with_sigma_half_pi() {
+        let (a_v, a_h, phase, w) = (0.24 * PI, 0.12 * PI, 1.5 * PI, 0.05 * PI);
+        let m = MotorWave::for_joint(Mechanism::Ideal, a_v, a_h, phase).unwrap();
+        assert_gives_the_wave(&m, (a_v, a_h, phase, w), FRAC_PI_2);
     }
 
     #[test]
@@ -269,14 +279,7 @@ mod tests {
         let lead = YawLead::of_sigma(1.5 * PI).unwrap();
         let m = MotorWave::for_wave(Mechanism::Ideal, a_v, a_h, phase, lead).unwrap();
         assert!(m.delta < 0.0);
-        for k in 0..20 {
-            let t = k as f64 * 1.7;
-            let (p1, p2) = m.targets(w, t);
-            let (pitch, yaw) = MotorWave::ideal_joint_angles(p1, p2);
-            let x = w * t + phase;
-            assert!((pitch - a_v * x.sin()).abs() < 1e-12);
-            assert!((yaw - a_h * (x + 1.5 * PI).sin()).abs() < 1e-12);
-        }
+        assert_gives_the_wave(&m, (a_v, a_h, phase, w), 1.5 * PI);
     }
 
     #[test]

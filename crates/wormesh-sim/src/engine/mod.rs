@@ -14,6 +14,12 @@ use crate::terrain::Terrain;
 use wormesh_core::schedule::GaitSchedule;
 use wormesh_core::Formation;
 
+/// Speed above which a run has run away (a simulation stops there, a prediction is
+/// refused), m/s: thousands of times the robot's.
+pub const RUNAWAY_SPEED: f64 = 10.0;
+/// Turning rate above which a run has run away, rad/s.
+pub const RUNAWAY_SPIN: f64 = 100.0;
+
 /// One engine's state, advanced step by step by [`crate::Simulation`].
 ///
 /// An engine is built for a formation on a terrain; the schedule (the joint targets over

@@ -397,7 +397,7 @@ impl Engine for Rapier<'_> {
         let com = self.centre_of_mass();
         let runaway = self.mesh.cms.iter().any(|&b| {
             let body = &self.world.bodies[b];
-            !body.translation().is_finite() || body.linvel().length() > 10.0
+            !body.translation().is_finite() || body.linvel().length() > super::RUNAWAY_SPEED
         });
         if runaway || !com.is_finite() {
             return Err(SimError::unstable(

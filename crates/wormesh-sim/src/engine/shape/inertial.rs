@@ -12,7 +12,7 @@
 
 use super::{BodySample, Part, ShapeBody, ShapeConfig};
 use crate::contact::stance::orientation;
-use crate::engine::Engine;
+use crate::engine::{Engine, RUNAWAY_SPEED, RUNAWAY_SPIN};
 use crate::simulation::{ContactStats, Diagnostics, SimError};
 use crate::terrain::Terrain;
 use nalgebra::{Matrix3, Matrix6, Rotation3, UnitQuaternion, Vector3, Vector6};
@@ -178,8 +178,9 @@ impl Engine for Inertial<'_> {
         self.q = UnitQuaternion::from_scaled_axis(self.omega * dt) * self.q;
         let speed = self.v.xy().norm();
         stats.record(&normals, &slips, speed, depth_max);
-        let runaway =
-            self.v.norm() > 10.0 || self.omega.norm() > 100.0 || depth_max > 0.5 * models.cm_size();
+        let runaway = self.v.norm() > RUNAWAY_SPEED
+            || self.omega.norm() > RUNAWAY_SPIN
+            || depth_max > 0.5 * models.cm_size();
         if !self
             .c
             .iter()
