@@ -37,6 +37,13 @@ enum Command {
     /// Calibrate the kinematic model to an engine, or the engine to the prototype.
     #[command(subcommand)]
     Calibrate(commands::calibrate::CalibrateCommand),
+    /// Follow a path (square, circle, figure8, slalom or a waypoint file) in closed loop.
+    Follow(commands::steer::FollowArgs),
+    /// Go to a goal X_MM Y_MM (ground frame at the start) in closed loop.
+    Goto(commands::steer::GotoArgs),
+    /// The gait controller: measure its velocity table with an engine.
+    #[command(subcommand)]
+    Control(commands::steer::ControlCommand),
     /// Export the robot to MuJoCo (MJCF) or URDF.
     #[command(subcommand)]
     Export(commands::export::ExportCommand),
@@ -56,6 +63,9 @@ fn main() -> ExitCode {
         Command::Reproduce(args) => commands::reproduce::run(&args),
         Command::Sweep(args) => commands::sweep::run(&args),
         Command::Calibrate(cmd) => commands::calibrate::run(&cmd),
+        Command::Follow(args) => commands::steer::run_follow(&args),
+        Command::Goto(args) => commands::steer::run_goto(&args),
+        Command::Control(cmd) => commands::steer::run_control(&cmd),
         Command::Export(cmd) => commands::export::run(&cmd),
         Command::Robot(cmd) => commands::robot::run(&cmd),
     };

@@ -91,6 +91,11 @@ fn decimal(s: &str) -> Option<f64> {
     s.parse::<f64>().ok().filter(|v| v.is_finite())
 }
 
+/// `a` rad wrapped into [-pi, pi): the signed difference of two headings.
+pub fn wrap_pi(a: f64) -> f64 {
+    (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
+}
+
 /// Writes an angle as a multiple or fraction of pi when it is one (`0.24pi`, `pi/60`,
 /// `-pi/64`), else in radians with four decimals.
 pub fn format_pi(rad: f64) -> String {

@@ -39,6 +39,13 @@ pub enum Segment<'a> {
 }
 
 impl<'a> Segment<'a> {
+    /// The master phase theta at this instant, rad.
+    pub fn phase(&self) -> f64 {
+        match self {
+            Self::Steady { phase, .. } | Self::Blend { phase, .. } => *phase,
+        }
+    }
+
     /// The chains active at this instant (during a change of the active chains: the old
     /// gait's while it fades out, the new one's once it fades in).
     pub fn direction(&self) -> Direction {
@@ -121,6 +128,12 @@ pub trait GaitSchedule: Send + Sync + Debug {
     /// The commanded angles of JM `jm` at time `t` s, rad.
     fn targets(&self, jm: usize, t: f64) -> JointTargets {
         self.segment(t).targets(jm)
+    }
+
+    /// The schedule as a sequence that gaits can be appended to during a run (a
+    /// controller's seam); None for a fixed gait.
+    fn as_sequence_mut(&mut self) -> Option<&mut GaitSequence> {
+        None
     }
 }
 
@@ -298,6 +311,10 @@ impl GaitSchedule for GaitSequence {
 
     fn changes(&self) -> bool {
         !self.changes.is_empty()
+    }
+
+    fn as_sequence_mut(&mut self) -> Option<&mut GaitSequence> {
+        Some(self)
     }
 }
 

@@ -70,6 +70,9 @@ const REFUSED: &[(&str, &str, &[&str])] = &[
 /// Terrain files (read by wormesh-sim's `TerrainSpec`; here: their fields and values).
 const TERRAINS: &[&str] = &["wormesh2-prototype-terrain.toml"];
 
+/// Path files (read by wormesh-control's `Path`; run by wormesh-cli's tests/steer.rs).
+const PATHS: &[&str] = &["waypoints.toml"];
+
 fn formation(name: &str) -> Formation {
     match name.strip_prefix("preset:") {
         Some(preset) => Formation::preset(preset).unwrap(),
@@ -188,6 +191,7 @@ fn every_file_in_examples_is_tested_here() {
         .flat_map(|(f, gaits)| std::iter::once(*f).chain(gaits.iter().copied()))
         .chain(REFUSED.iter().flat_map(|(f, g, _)| [*f, *g]))
         .chain(TERRAINS.iter().copied())
+        .chain(PATHS.iter().copied())
         .collect();
     named.sort_unstable();
     named.dedup();

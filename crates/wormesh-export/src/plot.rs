@@ -31,7 +31,8 @@ const COLOURS: [RGBColor; 8] = [
     RGBColor(227, 119, 194),
 ];
 
-/// One line of a [`LinePlot`].
+/// One line of a [`LinePlot`]; one with an empty name is drawn in the previous line's
+/// colour and has no legend entry (several lines of one kind).
 #[derive(Debug, Clone)]
 pub struct Series {
     /// Legend text.
@@ -185,18 +186,24 @@ fn render_lines<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, l: &LinePlot)
         .label_style(("sans-serif", 15))
         .draw()
         .map_err(err)?;
+    // A series without a name continues the previous one's colour, with no legend entry.
+    let mut style = 0;
     for (k, s) in l.series.iter().enumerate() {
-        let colour = COLOURS[k % COLOURS.len()];
-        chart
+        if k > 0 && !s.name.is_empty() {
+            style += 1;
+        }
+        let colour = COLOURS[style % COLOURS.len()];
+        let drawn = chart
             .draw_series(LineSeries::new(
                 s.points.iter().copied(),
                 colour.stroke_width(2),
             ))
-            .map_err(err)?
-            .label(s.name.clone())
-            .legend(move |(x, y)| {
+            .map_err(err)?;
+        if !s.name.is_empty() {
+            drawn.label(s.name.clone()).legend(move |(x, y)| {
                 PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(3))
             });
+        }
         if s.mark_start {
             if let Some(&p) = s.points.first() {
                 chart

@@ -256,11 +256,13 @@ pub fn check(sources: &[Source], get: &Lookup) -> Vec<ClaimCheck> {
     if !c6s.is_empty() {
         let mut text: Vec<String> = c6s.iter().map(|c| c.1.clone()).collect();
         text.push(
-            "paper: ends 24.8 / 22.2 mm (11 % apart), curved; fig9d straight. For sigma = 0.5 pi and equal \
-             amplitudes, turning the mirror-symmetric mesh by 180 deg and reversing time maps the gait onto \
-             itself, so a rate-independent model (the kinematic model, the quasi-static engine) cannot turn; a \
-             curve can only come from rate-dependent effects or an asymmetric mesh or ground (docs/model.md, \
-             \"4. The locomotion kinematics\")"
+            "paper: ends 24.8 / 22.2 mm (11 % apart), curved; fig9d straight. A 180 deg rotation of the \
+             mirror-symmetric mesh with time reversal maps fig9a (sigma = 0.5 pi, equal A_h) onto itself (the \
+             sigma = pi/2 symmetry); the rotation keeps a cycle's heading change and the reversal negates it, \
+             so any rate-independent model (the kinematic model, the quasi-static engine) runs it exactly \
+             straight. A curve needs what such a model leaves out (inertia, contact damping, servo lag) or a \
+             mesh, joint layout or ground that the half turn does not map onto itself (docs/simulation.md, \
+             \"The sigma = pi/2 symmetry (tests)\")"
                 .into(),
         );
         push("C6", "engines", (c6s.iter().any(|c| c.0), text.join("; ")));

@@ -20,6 +20,9 @@ pub enum StudyError {
     /// A gait change that cannot be scheduled.
     #[error(transparent)]
     Schedule(#[from] ScheduleError),
+    /// The controller, a path or the pose feedback refused its input.
+    #[error(transparent)]
+    Control(#[from] wormesh_control::ControlError),
     /// An output that could not be written.
     #[error(transparent)]
     Export(#[from] ExportError),

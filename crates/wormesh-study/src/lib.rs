@@ -3,7 +3,8 @@
 //! Studies of WORMESH-II mesh robots, the library behind the command line (every command
 //! is a call of this crate and printing): the paper's cases and its claims C1-C7 written once ([`cases`], [`claims`]),
 //! reproducing the paper ([`reproduce`]), parameter sweeps ([`sweep`]), calibration
-//! ([`calibrate`]), and the one-gait jobs ([`jobs`]: simulate, predict, shape), all over
+//! ([`calibrate`]), steering along paths ([`follow`], with tables from [`control_table`] and the
+//! controller's open-loop accuracy in [`open_loop`]), and the one-gait jobs ([`jobs`]: simulate, predict, shape), all over
 //! one source of motion vocabulary ([`Source`]). Long work reports to a
 //! [`progress::Progress`] and stops on a [`progress::Cancel`], keeping what it finished.
 #![warn(missing_docs)]
@@ -11,9 +12,12 @@
 pub mod calibrate;
 pub mod cases;
 pub mod claims;
+pub mod control_table;
 pub mod error;
+pub mod follow;
 pub mod inputs;
 pub mod jobs;
+pub mod open_loop;
 pub mod outputs;
 pub mod progress;
 pub mod reproduce;

@@ -8,4 +8,5 @@ pub mod reproduce;
 pub mod robot;
 pub mod shape;
 pub mod simulate;
+pub mod steer;
 pub mod sweep;

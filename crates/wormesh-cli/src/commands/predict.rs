@@ -41,7 +41,7 @@ pub struct Args {
     pub json: bool,
 }
 
-fn load_model(path: &PathBuf) -> Result<Calibrated> {
+pub(crate) fn load_model(path: &PathBuf) -> Result<Calibrated> {
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("reading model {}", path.display()))?;
     let m: Calibrated = serde_json::from_str(&text).with_context(|| {

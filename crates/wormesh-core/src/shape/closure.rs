@@ -386,6 +386,24 @@ impl<'a> ShapeSolver<'a> {
         (best.0, iterations)
     }
 
+    /// Starts the next solve from the free angles of `angles` (a shape of the same
+    /// formation, e.g. [`MeshShape::angles`] of a nearby instant) instead of the last
+    /// solution; angles of another formation are ignored.
+    pub fn warm_start(&mut self, angles: &[JmAngles]) {
+        if angles.len() != self.formation.jms().len() {
+            return;
+        }
+        for (value, &(k, slot)) in self.q.iter_mut().zip(&self.unknowns) {
+            let a = &angles[k];
+            *value = match slot {
+                Slot::Roll1 => a.roll_1,
+                Slot::Roll2 => a.roll_2,
+                Slot::Yaw1 => a.yaw_1,
+                Slot::Yaw2 => a.yaw_2,
+            };
+        }
+    }
+
     /// The mesh shape at time `t` s.
     pub fn solve(&mut self, t: f64) -> MeshShape {
         let start = self.q.clone();

@@ -14,7 +14,7 @@ use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Point3, Vector3};
 use std::f64::consts::TAU;
 use wormesh_core::formation::Direction;
 use wormesh_core::schedule::{Change, GaitSchedule, Segment};
-use wormesh_core::shape::{MeshShape, ShapeSolver};
+use wormesh_core::shape::{JmAngles, MeshShape, ShapeSolver};
 use wormesh_core::{Formation, Gait};
 
 /// What a contact point belongs to.
@@ -289,6 +289,8 @@ pub struct BodyModel {
     harmonics: usize,
     /// Coefficients: one row per scalar, columns [a0, a1, b1, a2, b2, ...].
     coefficients: DMatrix<f64>,
+    /// The hinge angles of each sampled shape (warm starts of the shapes near them).
+    sample_angles: Vec<Vec<JmAngles>>,
 }
 
 impl BodyModel {
@@ -344,6 +346,7 @@ impl BodyModel {
             w: gait.w,
             harmonics,
             coefficients,
+            sample_angles: shapes.iter().map(|s| s.angles.clone()).collect(),
         };
         // Fit error on the contact points at the samples.
         let mut sample = BodySample::default();
@@ -362,6 +365,13 @@ impl BodyModel {
     /// Number of contact points.
     pub fn points(&self) -> usize {
         self.layout.points()
+    }
+
+    /// The hinge angles of the sampled shape nearest to phase `theta` rad.
+    pub fn angles_near_phase(&self, theta: f64) -> &[JmAngles] {
+        let n = self.sample_angles.len();
+        let k = ((theta.rem_euclid(TAU) / TAU * n as f64).round() as usize) % n.max(1);
+        self.sample_angles.get(k).map(Vec::as_slice).unwrap_or(&[])
     }
 
     /// The Fourier basis and its time derivative at phase `theta` rad.
@@ -449,12 +459,14 @@ pub struct WindowModel {
 
 impl WindowModel {
     /// Samples the window of `change` in `schedule` at least `per_second` times a second
-    /// (and at least 8 times).
+    /// (and at least 8 times), the first shape solved from `start` (the hinge angles of
+    /// the gait before the change at the window's start) when given, else from flat.
     pub fn build(
         formation: &Formation,
         schedule: &dyn GaitSchedule,
         change: &Change,
         per_second: f64,
+        start: Option<&[JmAngles]>,
     ) -> Self {
         let layout = Layout::of(formation);
         let n = ((change.duration * per_second).ceil() as usize).max(8);
@@ -470,7 +482,11 @@ impl WindowModel {
             let at = match solvers.iter().position(|s| s.0 == d) {
                 Some(i) => i,
                 None => {
-                    solvers.push((d, ShapeSolver::for_schedule(formation, schedule, d)));
+                    let mut solver = ShapeSolver::for_schedule(formation, schedule, d);
+                    if let (true, Some(angles)) = (solvers.is_empty(), start) {
+                        solver.warm_start(angles);
+                    }
+                    solvers.push((d, solver));
                     solvers.len() - 1
                 }
             };
@@ -600,7 +616,14 @@ impl<'a> BodyModels<'a> {
                     .map(|&t| schedule.segment(t).gait().w)
                     .fold(0.0, f64::max);
                 let per_second = self.samples as f64 * w / TAU;
-                let model = WindowModel::build(self.formation, schedule, change, per_second);
+                // The gait before the change has run: its shape at the window's start.
+                let from = match schedule.segment(change.start) {
+                    Segment::Blend { from, .. } => from,
+                    Segment::Steady { gait, .. } => gait,
+                };
+                let start = self.gait(from).angles_near_phase(change.phase).to_vec();
+                let model =
+                    WindowModel::build(self.formation, schedule, change, per_second, Some(&start));
                 self.windows.push(model);
                 self.windows.len() - 1
             }

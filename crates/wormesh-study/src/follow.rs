@@ -1,0 +1,644 @@
+//! The closed loop behind `wormesh follow` and `wormesh goto`: an engine runs a
+//! [`GaitSequence`] that the [`GaitController`] extends once a gait cycle, from the pose
+//! a motion-capture model measures, to follow a path or reach a goal (docs/control.md).
+
+use crate::control_table::{mesh_pose, terrain_key};
+use crate::error::StudyError;
+use crate::outputs::{Rerun, RunFolder, Status};
+use crate::progress::{Cancel, Progress};
+use serde::Serialize;
+use std::path::{Path as FsPath, PathBuf};
+use wormesh_control::{
+    ControllerSettings, Follower, FollowerSettings, GaitController, HeadingMode, MocapConfig,
+    MotionCapture, Path, Plan, Stride, VelocityTable,
+};
+use wormesh_core::angle::wrap_pi;
+use wormesh_core::kinematics::Pose2;
+use wormesh_core::{Formation, GaitSequence};
+use wormesh_export::plot::{self, LinePlot, Plot, Series};
+use wormesh_export::summary::{
+    engine_settings, write_json, FormationRecord, Provenance, TerrainRecord,
+};
+use wormesh_export::trajectory::TrajectoryWriter;
+use wormesh_export::{mm, ExportError};
+use wormesh_sim::{EngineConfig, RunConfig, Simulation, Terrain};
+
+/// A run of the closed loop.
+#[derive(Debug)]
+pub struct Follow {
+    /// The formation.
+    pub formation: Formation,
+    /// The ground.
+    pub terrain: Terrain,
+    /// The engine.
+    pub engine: EngineConfig,
+    /// The table the controller inverts.
+    pub table: VelocityTable,
+    /// What the table is (`builtin`, `table:FILE`, ...), for the record.
+    pub controller: String,
+    /// The path (a goal is a straight path to it).
+    pub path: Path,
+    /// What the heading does.
+    pub heading: HeadingMode,
+    /// The pose feedback.
+    pub mocap: MocapConfig,
+    /// Most gait cycles before giving up.
+    pub max_cycles: usize,
+    /// The blend window of a gait change, as a fraction of a cycle.
+    pub blend: f64,
+    /// `follow` or `goto` (the folder's record).
+    pub command: String,
+    /// Output folder.
+    pub out: PathBuf,
+    /// Replace a folder that holds another run's results.
+    pub force: bool,
+    /// What asked for it.
+    pub provenance: Provenance,
+}
+
+/// What a closed-loop run achieved (`summary.json`). Positions in the ground frame
+/// (origin at the start COM, axes as the body frame at the start), mm and degrees.
+#[derive(Debug, Clone, Serialize)]
+pub struct FollowSummary {
+    /// The path's (or goal's) end reached within the tolerance (and its heading).
+    pub reached: bool,
+    /// The run was stopped by Ctrl-C.
+    pub interrupted: bool,
+    /// Distance of the COM from the path's end at the last cycle, mm.
+    pub final_error_mm: f64,
+    /// Heading error at the end, deg (when the heading is controlled).
+    pub final_heading_error_deg: Option<f64>,
+    /// RMS of the COM's distance from the path, mm.
+    pub cross_track_rms_mm: f64,
+    /// Largest distance of the COM from the path, mm.
+    pub cross_track_max_mm: f64,
+    /// RMS of the heading error, deg (when the heading is controlled).
+    pub heading_rms_deg: Option<f64>,
+    /// How the errors are measured.
+    pub measured: String,
+    /// Simulated time, s.
+    pub time_s: f64,
+    /// Gait cycles run.
+    pub cycles: usize,
+    /// Length of the COM's cycle-sampled path over the time, mm/s.
+    pub mean_speed_mm_s: f64,
+    /// Gait changes made.
+    pub gait_changes: usize,
+    /// Of those, changes of the active chains.
+    pub chain_switches: usize,
+    /// Cycles whose wanted stride no gait made (shortened).
+    pub saturated_cycles: usize,
+    /// The path.
+    pub path: String,
+    /// Its length, mm.
+    pub path_length_mm: f64,
+    /// What the heading did.
+    pub heading: String,
+    /// The table the controller inverted: `builtin`, `table:FILE`, ...
+    pub controller: String,
+    /// What measured the table.
+    pub controller_source: String,
+    /// The table's fingerprint.
+    pub controller_fingerprint: String,
+    /// The table was measured on other ground than this run's.
+    pub controller_other_terrain: bool,
+    /// Pose feedback: rate Hz, latency s, noise mm and deg, seed.
+    pub mocap: serde_json::Value,
+    /// The engine.
+    pub engine: String,
+    /// Its settings.
+    pub engine_settings: std::collections::BTreeMap<String, f64>,
+    /// The formation.
+    pub formation: FormationRecord,
+    /// The terrain.
+    pub terrain: TerrainRecord,
+    /// Wall time, s.
+    pub wall_s: f64,
+    /// The trajectory file.
+    pub trajectory_csv: String,
+    /// The per-cycle file.
+    pub cycles_csv: String,
+    /// Where it came from.
+    pub provenance: Provenance,
+}
+
+/// A finished (or interrupted) closed-loop run.
+#[derive(Debug, Clone)]
+pub struct Followed {
+    /// The summary.
+    pub summary: FollowSummary,
+    /// `summary.json`.
+    pub summary_json: PathBuf,
+    /// The plot (PNG; an SVG beside it).
+    pub plot: PathBuf,
+    /// The gaits the run went through and their changes.
+    pub schedule: Option<GaitSequence>,
+}
+
+/// One row of `cycles.csv`: the loop's state at a cycle boundary.
+#[derive(Debug, Clone, Serialize)]
+struct CycleRow {
+    cycle: usize,
+    t_s: f64,
+    x_mm: f64,
+    y_mm: f64,
+    heading_deg: f64,
+    cross_track_mm: f64,
+    progress_mm: f64,
+    measured_x_mm: f64,
+    measured_y_mm: f64,
+    measured_heading_deg: f64,
+    want_dx_mm: f64,
+    want_dy_mm: f64,
+    want_turn_deg: f64,
+    predicted_dx_mm: f64,
+    predicted_dy_mm: f64,
+    predicted_turn_deg: f64,
+    saturated: bool,
+    gait: String,
+}
+
+/// Checks the settings that bound the work, before any.
+fn check(job: &Follow) -> Result<(), StudyError> {
+    if !(1..=100_000).contains(&job.max_cycles) {
+        return Err(StudyError::out_of_range(
+            "--max-cycles",
+            job.max_cycles,
+            "1..=100000",
+        ));
+    }
+    if !(job.blend.is_finite() && (0.05..=1.0).contains(&job.blend)) {
+        return Err(StudyError::out_of_range(
+            "--blend",
+            job.blend,
+            "a fraction of a cycle in [0.05, 1]",
+        ));
+    }
+    job.mocap.check()?;
+    job.engine.check(&job.formation)?;
+    if let EngineConfig::Rapier(c) = &job.engine {
+        if c.drive == wormesh_sim::engine::rapier::Drive::Firmware {
+            return Err(StudyError::out_of_range(
+                "--engine",
+                "rapier-firmware",
+                "an engine that takes gait changes during a run (shape, shape-inertial, \
+                 rapier): the simulated CAN bus does not carry gait updates yet",
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Runs the closed loop, streaming `trajectory.csv` and `cycles.csv` into its folder,
+/// then writes `summary.json` and the plot `path.png`. Ctrl-C (`cancel`) stops it with
+/// what was done summarised (`interrupted`).
+pub fn follow(
+    job: &Follow,
+    progress: &dyn Progress,
+    cancel: &Cancel,
+) -> Result<Followed, StudyError> {
+    let wall = std::time::Instant::now();
+    check(job)?;
+    let mut controller = GaitController::new(
+        &job.formation,
+        job.table.clone(),
+        ControllerSettings::default(),
+    )?;
+    let period = controller.period();
+    let settings = serde_json::json!({
+        "formation": FormationRecord::of(&job.formation),
+        "terrain": TerrainRecord::of(&job.terrain),
+        "engine": {"name": job.engine.label(), "settings": engine_settings(&job.engine, None)},
+        "controller": {"name": job.controller, "table": controller.table().fingerprint()},
+        "path": {"name": job.path.name, "points": job.path.points, "headings": job.path.headings},
+        "heading": format!("{:?}", job.heading),
+        "mocap": mocap_record(&job.mocap),
+        "max_cycles": job.max_cycles,
+        "blend": job.blend,
+    });
+    let mut folder = RunFolder::claim(
+        &job.out,
+        &job.command,
+        settings,
+        job.provenance.clone(),
+        Rerun::Replace,
+        job.force,
+    )?;
+    folder.clear(&["summary.json", "path.png", "path.svg"]);
+    let result = run(
+        job,
+        &mut controller,
+        period,
+        &mut folder,
+        wall,
+        progress,
+        cancel,
+    );
+    match result {
+        Ok(done) if done.summary.interrupted => {
+            let at = format!("stopped at t = {:.2} s", done.summary.time_s);
+            folder.end(Status::Interrupted, Some(at))?;
+            Ok(done)
+        }
+        other => folder.close(other),
+    }
+}
+
+fn mocap_record(m: &MocapConfig) -> serde_json::Value {
+    serde_json::json!({
+        "rate_hz": m.rate,
+        "latency_s": m.latency,
+        "noise_mm": m.position_noise * 1e3,
+        "noise_deg": m.heading_noise.to_degrees(),
+        "seed": m.seed,
+    })
+}
+
+/// The body-frame stride wanted from a ground-frame displacement and turn at `heading`.
+fn body_stride(displacement: [f64; 2], turn: f64, heading: f64) -> Stride {
+    let (s, c) = heading.sin_cos();
+    Stride {
+        dx: c * displacement[0] + s * displacement[1],
+        dy: -s * displacement[0] + c * displacement[1],
+        dtheta: turn,
+    }
+}
+
+fn run(
+    job: &Follow,
+    controller: &mut GaitController,
+    period: f64,
+    folder: &mut RunFolder,
+    wall: std::time::Instant,
+    progress: &dyn Progress,
+    cancel: &Cancel,
+) -> Result<Followed, StudyError> {
+    let formation = &job.formation;
+    let mut follower = Follower::new(
+        job.path.clone(),
+        job.heading,
+        FollowerSettings::default(),
+        0.0,
+    );
+    let (reach, max_turn) = (controller.longest_stride(), controller.largest_turn());
+    let mut mocap = MotionCapture::new(job.mocap)?;
+    // The first gait, from the start pose (known exactly: the origin).
+    let start = Pose2 {
+        x: 0.0,
+        y: 0.0,
+        theta: 0.0,
+    };
+    let order = follower.order(&start, reach, max_turn);
+    let mut plan = controller.plan(body_stride(order.displacement, order.turn, 0.0), None);
+    let run = RunConfig {
+        cycles: job.max_cycles as f64,
+        dt: None,
+    };
+    progress.start("setting up the engine", 0);
+    let sim = Simulation::new(
+        formation,
+        Box::new(GaitSequence::new(controller.gait(plan.index).clone())),
+        &job.terrain,
+        &job.engine,
+        run,
+    );
+    progress.finish();
+    let mut sim = sim?;
+    let per_cycle = (period / sim.dt()).round() as usize;
+    if sim.total_steps() as f64 > crate::jobs::MAX_SAMPLES {
+        return Err(StudyError::out_of_range(
+            "--max-cycles",
+            job.max_cycles,
+            &format!(
+                "at most {:.0} cycles of {per_cycle} steps with this engine ({:e} trajectory \
+                 samples)",
+                crate::jobs::MAX_SAMPLES / per_cycle as f64,
+                crate::jobs::MAX_SAMPLES
+            ),
+        ));
+    }
+    let csv_path = job.out.join("trajectory.csv");
+    let mut csv = TrajectoryWriter::create(&csv_path, &sim.trajectory.bodies)?;
+    folder.wrote(&csv_path)?;
+    csv.write_new(&sim.trajectory)?;
+    let cycles_path = job.out.join("cycles.csv");
+    let mut cycles_csv = csv::Writer::from_path(&cycles_path).map_err(|e| ExportError::Io {
+        path: cycles_path.clone(),
+        error: e.into(),
+    })?;
+    folder.wrote(&cycles_path)?;
+    let truth = |sim: &Simulation| -> Pose2 {
+        mesh_pose(formation, &sim.trajectory, sim.trajectory.len() - 1)
+    };
+    let mut samples: Vec<Pose2> = vec![truth(&sim)];
+    let mut headings_wanted: Vec<Option<f64>> = vec![follower.heading_at(0.0)];
+    let mut cross: Vec<f64> = vec![job.path.distance([0.0, 0.0])];
+    let mut outlines: Vec<Vec<[f64; 2]>> = vec![sim.trajectory.row(0)[1..].to_vec()];
+    let (mut changes, mut switches, mut saturated) = (0, 0, usize::from(plan.saturated));
+    let mut steady_from = 0.0;
+    let mut measured_at_boundary: Option<Pose2> = None;
+    let mut reached = order.done;
+    let mut interrupted = false;
+    let mut written: Result<(), ExportError> = Ok(());
+    let write_row =
+        |w: &mut csv::Writer<std::fs::File>, row: &CycleRow| -> Result<(), ExportError> {
+            w.serialize(row)
+                .and_then(|_| w.flush().map_err(csv::Error::from))
+                .map_err(|e| ExportError::Io {
+                    path: cycles_path.clone(),
+                    error: std::io::Error::other(e.to_string()),
+                })
+        };
+    progress.start("following", job.max_cycles as u64);
+    while !reached && !sim.done() {
+        if cancel.is_cancelled() {
+            interrupted = true;
+            break;
+        }
+        if let Err(e) = sim.step() {
+            let _ = csv.write_new(&sim.trajectory).and_then(|_| csv.flush());
+            progress.finish();
+            return Err(StudyError::Invalid(format!(
+                "{e}; the trajectory up to there ({} samples) is in {}",
+                sim.trajectory.len(),
+                csv_path.display()
+            )));
+        }
+        let t = sim.time();
+        if mocap.due(t) {
+            mocap.sample(t, truth(&sim));
+        }
+        if !sim.steps_done().is_multiple_of(per_cycle) {
+            continue;
+        }
+        // A cycle boundary: record, learn, re-plan.
+        written = written
+            .and_then(|_| csv.write_new(&sim.trajectory))
+            .and_then(|_| csv.flush());
+        progress.advance(1);
+        let now = truth(&sim);
+        let m = mocap.latest(t).ok_or_else(|| {
+            StudyError::Invalid(format!(
+                "no pose has arrived by t = {t:.2} s (latency {} s): lower --mocap-latency",
+                job.mocap.latency
+            ))
+        })?;
+        // The measurement carried to now by the stride the gait is predicted to make.
+        let age = (t - m.t) / period;
+        let ahead = plan.predicted.in_ground(m.pose.theta);
+        let estimate = Pose2 {
+            x: m.pose.x + age * ahead[0],
+            y: m.pose.y + age * ahead[1],
+            theta: m.pose.theta + age * plan.predicted.dtheta,
+        };
+        // A whole cycle of one gait (no change window in it) teaches the controller.
+        if let Some(before) = measured_at_boundary {
+            if t - period >= steady_from - 1e-9 {
+                controller.learn(plan.index, Stride::between(&before, &estimate));
+            }
+        }
+        measured_at_boundary = Some(estimate);
+        let order = follower.order(&estimate, reach, max_turn);
+        samples.push(now);
+        headings_wanted.push(follower.heading_at(order.progress));
+        cross.push(job.path.distance([now.x, now.y]));
+        let cycle = sim.steps_done() / per_cycle;
+        if cycle.is_multiple_of(4) {
+            outlines.push(sim.trajectory.row(sim.trajectory.len() - 1)[1..].to_vec());
+        }
+        let wanted = body_stride(order.displacement, order.turn, estimate.theta);
+        let next: Plan = if order.done {
+            plan
+        } else {
+            controller.plan(wanted, Some(plan.index))
+        };
+        let row = CycleRow {
+            cycle,
+            t_s: t,
+            x_mm: mm(now.x),
+            y_mm: mm(now.y),
+            heading_deg: now.theta.to_degrees(),
+            cross_track_mm: mm(*cross.last().unwrap_or(&0.0)),
+            progress_mm: mm(order.progress),
+            measured_x_mm: mm(estimate.x),
+            measured_y_mm: mm(estimate.y),
+            measured_heading_deg: estimate.theta.to_degrees(),
+            want_dx_mm: mm(wanted.dx),
+            want_dy_mm: mm(wanted.dy),
+            want_turn_deg: wanted.dtheta.to_degrees(),
+            predicted_dx_mm: mm(next.predicted.dx),
+            predicted_dy_mm: mm(next.predicted.dy),
+            predicted_turn_deg: next.predicted.dtheta.to_degrees(),
+            saturated: next.saturated && !order.done,
+            gait: controller.gait(next.index).name.clone(),
+        };
+        written = written.and_then(|_| write_row(&mut cycles_csv, &row));
+        if written.is_err() {
+            break;
+        }
+        if order.done {
+            reached = true;
+            break;
+        }
+        saturated += usize::from(next.saturated);
+        if next.index != plan.index {
+            let gait = controller.gait(next.index).clone();
+            if gait.active != controller.gait(plan.index).active {
+                switches += 1;
+            }
+            let window = job.blend * period;
+            let sequence = sim.schedule_mut().as_sequence_mut().ok_or_else(|| {
+                StudyError::Invalid("the run's schedule takes no gait changes".into())
+            })?;
+            sequence.change_to(gait, t, window)?;
+            steady_from = t + window;
+            changes += 1;
+        }
+        plan = next;
+    }
+    progress.finish();
+    written?;
+    csv.write_new(&sim.trajectory)?;
+    csv.flush()?;
+    let end = *samples.last().unwrap_or(&start);
+    let goal = job.path.end();
+    let heading_errors: Vec<f64> = samples
+        .iter()
+        .zip(&headings_wanted)
+        .filter_map(|(p, h)| h.map(|h| wrap_pi(p.theta - h).to_degrees()))
+        .collect();
+    let rms = |v: &[f64]| (v.iter().map(|x| x * x).sum::<f64>() / v.len().max(1) as f64).sqrt();
+    let travelled: f64 = samples
+        .windows(2)
+        .map(|w| (w[1].x - w[0].x).hypot(w[1].y - w[0].y))
+        .sum();
+    let time_s = sim.time();
+    let stem = job.out.join("path");
+    let title = format!(
+        "{} of `{}` on {}, {}",
+        job.command,
+        job.path.name,
+        formation.name,
+        job.engine.label()
+    );
+    for file in plot::write(
+        &stem,
+        &plot_of(&title, &job.path, &sim, &samples, &outlines),
+    )? {
+        folder.wrote(&file)?;
+    }
+    let summary = FollowSummary {
+        reached,
+        interrupted,
+        final_error_mm: mm((end.x - goal[0]).hypot(end.y - goal[1])),
+        final_heading_error_deg: follower
+            .heading_at(job.path.length())
+            .map(|h| wrap_pi(end.theta - h).to_degrees()),
+        cross_track_rms_mm: mm(rms(&cross)),
+        cross_track_max_mm: mm(cross.iter().copied().fold(0.0, f64::max)),
+        heading_rms_deg: (!heading_errors.is_empty()).then(|| rms(&heading_errors)),
+        measured: "on the true centre of mass, sampled once a gait cycle at the same phase \
+                   (the wiggle within a cycle is not tracking error); cross-track is the \
+                   distance from the path; headings are the mesh frame's (the least-squares fit of the flat layout to the CMs)"
+            .into(),
+        time_s,
+        cycles: time_s.div_euclid(period).round() as usize,
+        mean_speed_mm_s: if time_s > 0.0 { mm(travelled) / time_s } else { 0.0 },
+        gait_changes: changes,
+        chain_switches: switches,
+        saturated_cycles: saturated,
+        path: job.path.name.clone(),
+        path_length_mm: mm(job.path.length()),
+        heading: format!("{:?}", job.heading).to_lowercase(),
+        controller: job.controller.clone(),
+        controller_source: controller.table().source.clone(),
+        controller_fingerprint: controller.table().fingerprint(),
+        controller_other_terrain: controller.table().terrain != terrain_key(&job.terrain),
+        mocap: mocap_record(&job.mocap),
+        engine: job.engine.label().to_string(),
+        engine_settings: engine_settings(&job.engine, Some(sim.dt())),
+        formation: FormationRecord::of(formation),
+        terrain: TerrainRecord::of(&job.terrain),
+        wall_s: wall.elapsed().as_secs_f64(),
+        trajectory_csv: csv_path.display().to_string(),
+        cycles_csv: cycles_path.display().to_string(),
+        provenance: job.provenance.clone(),
+    };
+    let summary_json = job.out.join("summary.json");
+    write_json(&summary_json, &summary)?;
+    folder.wrote(&summary_json)?;
+    let schedule = sim.schedule_mut().as_sequence_mut().map(|s| s.clone());
+    Ok(Followed {
+        summary,
+        summary_json,
+        plot: stem.with_extension("png"),
+        schedule,
+    })
+}
+
+/// The convex hull of points, counter-clockwise, closed (first point repeated).
+fn outline(points: &[[f64; 2]]) -> Vec<(f64, f64)> {
+    let mut p: Vec<(f64, f64)> = points.iter().map(|q| (q[0] * 1e3, q[1] * 1e3)).collect();
+    p.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    p.dedup();
+    if p.len() < 3 {
+        return p;
+    }
+    let cross = |o: (f64, f64), a: (f64, f64), b: (f64, f64)| {
+        (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0)
+    };
+    let mut hull: Vec<(f64, f64)> = Vec::new();
+    for pass in 0..2 {
+        let start = hull.len();
+        let iter: Box<dyn Iterator<Item = &(f64, f64)>> = if pass == 0 {
+            Box::new(p.iter())
+        } else {
+            Box::new(p.iter().rev())
+        };
+        for &q in iter {
+            while hull.len() >= start + 2
+                && cross(hull[hull.len() - 2], hull[hull.len() - 1], q) <= 0.0
+            {
+                hull.pop();
+            }
+            hull.push(q);
+        }
+        hull.pop();
+    }
+    if let Some(&first) = hull.first() {
+        hull.push(first);
+    }
+    hull
+}
+
+fn plot_of(
+    title: &str,
+    path: &Path,
+    sim: &Simulation,
+    samples: &[Pose2],
+    outlines: &[Vec<[f64; 2]>],
+) -> Plot {
+    let to_mm = |p: &[f64; 2]| (p[0] * 1e3, p[1] * 1e3);
+    let com: Vec<(f64, f64)> = (0..sim.trajectory.len())
+        .map(|k| to_mm(&sim.trajectory.row(k)[0]))
+        .collect();
+    let mut series = vec![
+        Series {
+            name: format!("commanded path ({})", path.name),
+            points: path.points.iter().map(to_mm).collect(),
+            mark_start: true,
+        },
+        Series {
+            name: "centre of mass".into(),
+            points: plot::decimate(&com),
+            mark_start: true,
+        },
+        Series {
+            name: "COM once a cycle (end: last dot)".into(),
+            points: samples.iter().map(|p| (p.x * 1e3, p.y * 1e3)).collect(),
+            mark_start: false,
+        },
+    ];
+    for (k, o) in outlines.iter().enumerate() {
+        series.push(Series {
+            name: if k == 0 {
+                "outline, every 4 cycles".into()
+            } else {
+                String::new()
+            },
+            points: outline(o),
+            mark_start: false,
+        });
+    }
+    if let Some(last) = samples.last() {
+        series.push(Series {
+            name: "end".into(),
+            points: vec![(last.x * 1e3, last.y * 1e3)],
+            mark_start: true,
+        });
+    }
+    Plot::Lines(LinePlot {
+        title: title.to_string(),
+        x_label: "X_g (mm)".into(),
+        y_label: "Y_g (mm)".into(),
+        series,
+        equal_axes: true,
+    })
+}
+
+/// The default output folder of a closed-loop run.
+pub fn default_folder(command: &str, path: &str, engine: &str) -> PathBuf {
+    crate::jobs::default_folder(command, &[path, engine])
+}
+
+/// Reads a velocity table file.
+pub fn read_table(file: &FsPath) -> Result<VelocityTable, StudyError> {
+    let text = std::fs::read_to_string(file).map_err(|error| StudyError::Read {
+        path: file.to_path_buf(),
+        error,
+    })?;
+    Ok(VelocityTable::from_json(
+        &file.display().to_string(),
+        &text,
+    )?)
+}

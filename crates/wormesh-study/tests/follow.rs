@@ -1,0 +1,181 @@
+//! The closed loop (docs/control.md): go-to-goal, path following, the engines, the
+//! joint targets through gait changes, and the built-in table against the engine.
+
+use std::f64::consts::PI;
+use std::path::PathBuf;
+use wormesh_control::table::BUILTIN_FILE;
+use wormesh_control::{HeadingMode, MocapConfig, Path, VelocityTable};
+use wormesh_core::gait::JointTargets;
+use wormesh_core::{Formation, GaitSchedule, GaitSequence};
+use wormesh_export::summary::Provenance;
+use wormesh_sim::{EngineConfig, Terrain, TerrainSpec};
+use wormesh_study::control_table::measure_stride;
+use wormesh_study::follow::{follow, Follow, Followed};
+use wormesh_study::progress::{Cancel, Silent};
+
+fn out(name: &str) -> PathBuf {
+    std::env::temp_dir().join(format!("wormesh-follow-{}-{name}", std::process::id()))
+}
+
+fn flat() -> Terrain {
+    TerrainSpec::default().build().unwrap()
+}
+
+fn run(name: &str, path: Path, heading: HeadingMode, engine: EngineConfig) -> Followed {
+    let job = Follow {
+        formation: Formation::imc(),
+        terrain: flat(),
+        engine,
+        table: VelocityTable::builtin().unwrap(),
+        controller: "builtin".into(),
+        path,
+        heading,
+        mocap: MocapConfig::default(),
+        max_cycles: 400,
+        blend: 0.25,
+        command: "follow".into(),
+        out: out(name),
+        force: true,
+        provenance: Provenance::new(vec!["test".into()]),
+    };
+    let done = follow(&job, &Silent, &Cancel::new()).unwrap();
+    let _ = std::fs::remove_dir_all(out(name));
+    done
+}
+
+#[test]
+fn goto_reaches_goals_in_eight_directions_within_10_mm() {
+    for k in 0..8 {
+        let a = k as f64 * PI / 4.0;
+        let goal = [0.3 * a.cos(), 0.3 * a.sin()];
+        let path = Path::to_goal(goal, None).unwrap();
+        let s = run(
+            &format!("goto{k}"),
+            path,
+            HeadingMode::Free,
+            EngineConfig::default(),
+        )
+        .summary;
+        assert!(s.reached, "{k}: {s:?}");
+        assert!(s.final_error_mm <= 10.0, "{k}: {} mm", s.final_error_mm);
+    }
+}
+
+#[test]
+fn the_square_is_followed_within_15_mm_rms_and_40_mm_max() {
+    let done = run(
+        "square",
+        Path::preset("square").unwrap(),
+        HeadingMode::Hold,
+        EngineConfig::default(),
+    );
+    let s = &done.summary;
+    assert!(s.reached, "{s:?}");
+    assert!(s.cross_track_rms_mm <= 15.0, "{}", s.cross_track_rms_mm);
+    assert!(s.cross_track_max_mm <= 40.0, "{}", s.cross_track_max_mm);
+    assert!(s.final_error_mm <= 20.0, "{}", s.final_error_mm);
+    // The heading is held (the mesh translates round the corners).
+    assert!(
+        s.heading_rms_deg.unwrap() <= 10.0,
+        "{:?}",
+        s.heading_rms_deg
+    );
+    assert!(
+        s.chain_switches > 0,
+        "the square is meant to switch chains: {s:?}"
+    );
+    assert_no_target_jump(done.schedule.as_ref().unwrap(), s.time_s);
+}
+
+/// Every joint target of the run moves by less than 5e-3 rad within 1 ms: the steady
+/// gaits move at most A w = 0.6 rad/s, a blend over a quarter cycle (1 s) of two gaits
+/// at most about twice that; a jump would be of the order of the amplitudes (0.1-0.4 rad).
+fn assert_no_target_jump(schedule: &GaitSequence, duration: f64) {
+    let f = Formation::imc();
+    let h = 1e-3;
+    let angles = |t: f64| -> Vec<(f64, f64)> {
+        (0..f.jms().len())
+            .map(|k| match schedule.targets(k, t) {
+                JointTargets::Active { pitch, yaw } => (pitch, yaw),
+                JointTargets::Inactive => (0.0, 0.0),
+            })
+            .collect()
+    };
+    let mut last = angles(0.0);
+    let mut t = 0.0;
+    while t < duration {
+        t += h;
+        let now = angles(t);
+        for (a, b) in last.iter().zip(&now) {
+            let step = (a.0 - b.0).abs().max((a.1 - b.1).abs());
+            assert!(step < 5e-3, "a target jumps by {step} rad at t = {t} s");
+        }
+        last = now;
+    }
+    assert!(schedule.change_list().len() > 1);
+}
+
+#[test]
+fn the_circle_is_followed_with_the_heading_tangent_within_25_mm_rms() {
+    let s = run(
+        "circle",
+        Path::preset("circle").unwrap(),
+        HeadingMode::Tangent,
+        EngineConfig::default(),
+    )
+    .summary;
+    assert!(s.reached, "{s:?}");
+    assert!(s.cross_track_rms_mm <= 25.0, "{}", s.cross_track_rms_mm);
+    // The robot turns a whole turn, its heading within 10 deg RMS of the tangent.
+    assert!(
+        s.heading_rms_deg.unwrap() <= 10.0,
+        "{:?}",
+        s.heading_rms_deg
+    );
+}
+
+#[test]
+fn the_rapier_engine_follows_the_square_within_twice_the_shape_figures() {
+    let s = run(
+        "square-rapier",
+        Path::preset("square").unwrap(),
+        HeadingMode::Hold,
+        EngineConfig::rapier(wormesh_sim::engine::rapier::Drive::Servo),
+    )
+    .summary;
+    assert!(s.reached, "{s:?}");
+    assert!(s.cross_track_rms_mm <= 30.0, "{}", s.cross_track_rms_mm);
+    assert!(s.cross_track_max_mm <= 80.0, "{}", s.cross_track_max_mm);
+    assert!(s.final_error_mm <= 40.0, "{}", s.final_error_mm);
+}
+
+#[test]
+fn the_builtin_table_is_what_the_engine_measures_today() {
+    // A table that the engine no longer reproduces would steer by stale numbers:
+    // re-measure gaits spread over it (both chains, every kind of gait).
+    let f = Formation::imc();
+    let table = VelocityTable::builtin().unwrap();
+    table.check_formation(&f).unwrap();
+    let n = table.entries.len();
+    for k in [0, n / 7, 2 * n / 5, n / 2 + 3, 4 * n / 5, n - 1] {
+        let e = &table.entries[k];
+        let s = measure_stride(
+            &f,
+            &flat(),
+            &EngineConfig::default(),
+            &e.gait,
+            table.lattice.w,
+        )
+        .unwrap();
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 + 1e-6 * b.abs();
+        assert!(
+            close(s.dx, e.stride.dx)
+                && close(s.dy, e.stride.dy)
+                && close(s.dtheta, e.stride.dtheta),
+            "entry {k} ({}) measures {s:?} against {:?}: remake {BUILTIN_FILE} with \
+             `wormesh control table -o {BUILTIN_FILE} --force`",
+            e.gait.label(),
+            e.stride
+        );
+    }
+}
