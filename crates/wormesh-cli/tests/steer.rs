@@ -102,10 +102,22 @@ fn bad_steering_input_names_the_field_before_any_work() {
         ),
         (vec!["goto", "100", "0", "--blend", "2"], vec!["--blend"]),
         (vec!["goto", "NaN", "0"], vec!["X_MM"]),
-        (vec!["goto", "1e9", "0"], vec!["waypoint 2", "1000 m"]),
+        (vec!["goto", "1e9", "0"], vec!["X_MM", "1e6"]),
         (
-            vec!["goto", "100", "0", "--engine", "rapier-firmware"],
-            vec!["--engine", "gait changes"],
+            vec!["goto", "100", "0", "--heading", "1e300"],
+            vec!["--heading", "360"],
+        ),
+        (
+            vec!["goto", "100", "0", "--mocap-latency", "5"],
+            vec!["--mocap-latency", "cycle"],
+        ),
+        (
+            vec!["goto", "100", "0", "--mocap-rate", "1000"],
+            vec!["--mocap-rate", "time step"],
+        ),
+        (
+            vec!["goto", "100", "0", "--max-cycles", "100000"],
+            vec!["--max-cycles", "cycles of"],
         ),
         (
             vec!["goto", "100", "0", "--formation", "wormesh2-prototype"],

@@ -5,8 +5,8 @@
 //! (R the turn length, so a degree of turn weighs as much as R pi/180 of travel). The
 //! controller tries the stride itself, then shorter ones in the same direction (the
 //! same ratio of travel to turn), and takes the first that some gait makes within the
-//! tolerance; failing all, the gait that ends nearest to the wanted stride. A stride
-//! shortened or not matched is reported as saturated. The gait in effect stays while it
+//! tolerance (the cheapest of those that do); failing all, the gait that ends nearest to
+//! the wanted stride. A stride shortened or not matched is reported as saturated. The gait in effect stays while it
 //! makes the wanted stride within the tolerance. Changing the
 //! active chains costs a little (the change passes through the flat pose), and keeping
 //! the current gait a little less (no needless changes).
@@ -86,8 +86,15 @@ impl GaitController {
         table.check()?;
         table.check_formation(formation)?;
         let mut gaits = Vec::with_capacity(table.entries.len());
-        for e in &table.entries {
-            gaits.push(e.gait.gait(formation, table.lattice.w)?);
+        for (k, e) in table.entries.iter().enumerate() {
+            let gait = e.gait.gait(formation, table.lattice.w).map_err(|error| {
+                ControlError::invalid(
+                    &format!("entries[{k}].gait"),
+                    e.gait.label(),
+                    &format!("a gait the formation and mechanism make ({error})"),
+                )
+            })?;
+            gaits.push(gait);
         }
         let corrections = vec![Stride::default(); gaits.len()];
         Ok(Self {
@@ -111,6 +118,12 @@ impl GaitController {
     /// The period of every gait of the table, s.
     pub fn period(&self) -> f64 {
         self.gaits[0].period()
+    }
+
+    /// The mesh frame's heading of gait `index`'s shape at rest, rad (where a run that
+    /// starts with it starts).
+    pub fn offset(&self, index: usize) -> f64 {
+        self.table.entries[index].offset
     }
 
     /// The stride predicted for gait `index` (the table's, corrected by what was learnt).
@@ -181,10 +194,14 @@ impl GaitController {
                 dtheta: wanted.dtheta * scale,
             };
             let size = self.norm(target.dx, target.dy, target.dtheta).max(s.floor);
+            // Among the gaits that match within the tolerance, the cheapest.
             let mut best: Option<(f64, f64, usize)> = None;
             for k in 0..self.gaits.len() {
                 let p = self.predicted(k);
                 let miss = self.norm(p.dx - target.dx, p.dy - target.dy, p.dtheta - target.dtheta);
+                if miss / size > s.tolerance {
+                    continue;
+                }
                 let mut cost = miss;
                 if current_dir.is_some_and(|d| d != self.gaits[k].active) {
                     cost += s.switch_cost;
@@ -196,34 +213,43 @@ impl GaitController {
                     best = Some((cost, miss, k));
                 }
             }
-            let Some((_, miss, index)) = best else {
-                break;
-            };
-            let plan = Plan {
-                index,
-                wanted,
-                target,
-                predicted: self.predicted(index),
-                scale,
-                saturated: scale < 1.0,
-                error: miss / size,
-            };
-            if plan.error <= s.tolerance {
-                return plan;
+            if let Some((_, miss, index)) = best {
+                return Plan {
+                    index,
+                    wanted,
+                    target,
+                    predicted: self.predicted(index),
+                    scale,
+                    saturated: scale < 1.0,
+                    error: miss / size,
+                };
             }
         }
         // No shortening is matched within the tolerance: the gait that ends nearest to
-        // the whole wanted stride (never further than standing still would), saturated.
-        let mut best = (self.norm(wanted.dx, wanted.dy, wanted.dtheta), None);
+        // the whole wanted stride; when none ends nearer than standing still would, the
+        // gait of the shortest stride. Saturated.
+        let still = self.norm(wanted.dx, wanted.dy, wanted.dtheta);
+        let mut nearest = (f64::INFINITY, 0);
+        let mut shortest = (f64::INFINITY, 0);
         for k in 0..self.gaits.len() {
             let p = self.predicted(k);
             let miss = self.norm(p.dx - wanted.dx, p.dy - wanted.dy, p.dtheta - wanted.dtheta);
-            if miss < best.0 {
-                best = (miss, Some(k));
+            if miss < nearest.0 {
+                nearest = (miss, k);
+            }
+            let length = self.norm(p.dx, p.dy, p.dtheta);
+            if length < shortest.0 {
+                shortest = (length, k);
             }
         }
-        let size = self.norm(wanted.dx, wanted.dy, wanted.dtheta).max(s.floor);
-        let index = best.1.or(current).unwrap_or(0);
+        let size = still.max(s.floor);
+        let (miss, index) = if nearest.0 < still {
+            nearest
+        } else {
+            let p = self.predicted(shortest.1);
+            let miss = self.norm(p.dx - wanted.dx, p.dy - wanted.dy, p.dtheta - wanted.dtheta);
+            (miss, shortest.1)
+        };
         Plan {
             index,
             wanted,
@@ -231,7 +257,7 @@ impl GaitController {
             predicted: self.predicted(index),
             scale: 1.0,
             saturated: true,
-            error: best.0 / size,
+            error: miss / size,
         }
     }
 }

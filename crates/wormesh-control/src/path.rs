@@ -71,11 +71,18 @@ impl Path {
             }
         }
         if let Some(h) = &headings {
-            if h.len() != points.len() || h.iter().any(|a| !a.is_finite()) {
+            if h.len() != points.len() {
                 return Err(ControlError::invalid(
                     "heading_deg",
                     format!("{} of {} waypoints", h.len(), points.len()),
-                    "a finite heading on every waypoint, or on none",
+                    "a heading on every waypoint, or on none",
+                ));
+            }
+            if let Some(k) = h.iter().position(|a| !(a.is_finite() && a.abs() <= TAU)) {
+                return Err(ControlError::invalid(
+                    &format!("heading_deg of waypoint {}", k + 1),
+                    format!("{} deg", h[k].to_degrees()),
+                    "an angle in [-360, 360] deg",
                 ));
             }
         }
@@ -196,6 +203,16 @@ impl Path {
         }
         let name = spec.name.unwrap_or_else(|| file.to_string());
         Self::new(&name, points, headings).map_err(named)
+    }
+
+    /// A digest of the waypoints and headings (bit for bit).
+    pub fn digest(&self) -> String {
+        let mut text = String::new();
+        for (k, p) in self.points.iter().enumerate() {
+            let h = self.headings.as_ref().map(|h| h[k].to_bits()).unwrap_or(0);
+            text.push_str(&format!("{:x},{:x},{h:x};", p[0].to_bits(), p[1].to_bits()));
+        }
+        crate::table::digest(&text)
     }
 
     /// Length, m.

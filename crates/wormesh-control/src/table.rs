@@ -1,15 +1,22 @@
 //! The velocity table a controller inverts: for every gait of a [`Lattice`], the motion
 //! of one cycle ([`Stride`]), measured with an engine or computed by a kinematic model
 //! (Eqs. 3-9 integrated by Eq. 2 over one period).
+//!
+//! The mesh frame: the mesh's heading is that of the least-squares fit of the flat layout
+//! to the CM centres. A bent mesh fits the flat layout at a small angle, a different one
+//! for each gait's shape (its `offset`, the fit at rest: up to 14 deg); through a gait
+//! change the mesh keeps its fit heading better than its body frame's (docs/control.md).
 
 use crate::error::ControlError;
 use crate::lattice::{GaitParams, Lattice};
 use serde::{Deserialize, Serialize};
+use wormesh_core::angle::wrap_pi;
 use wormesh_core::kinematics::{predict, Pose2, SideVelocityModel, Twist};
 use wormesh_core::{Direction, Formation};
 
 /// The motion of one gait cycle: the centre of mass's displacement, m, and the turn,
-/// rad, in the body frame at the cycle's start (X_b, Y_b; not the gait frame).
+/// rad, in the mesh frame at the cycle's start (the fit of the flat layout's X_b and Y_b
+/// to the CMs: not the gait frame).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Stride {
     /// Displacement along X_b, m.
@@ -30,29 +37,38 @@ impl Stride {
             theta: 0.0,
         }
         .advanced(twist, period);
-        let (s, c) = active.gait_angle().sin_cos();
+        let [dx, dy] = rotate([end.x, end.y], active.gait_angle());
         Self {
-            dx: c * end.x - s * end.y,
-            dy: s * end.x + c * end.y,
+            dx,
+            dy,
             dtheta: end.theta,
         }
     }
 
-    /// The stride from ground-frame pose `start` to `end` (headings of the body frame).
+    /// The stride from ground-frame pose `start` to `end` (mesh headings); the turn is
+    /// wrapped into [-pi, pi).
     pub fn between(start: &Pose2, end: &Pose2) -> Self {
-        let (s, c) = start.theta.sin_cos();
-        let (gx, gy) = (end.x - start.x, end.y - start.y);
+        let [dx, dy] = rotate([end.x - start.x, end.y - start.y], -start.theta);
         Self {
-            dx: c * gx + s * gy,
-            dy: -s * gx + c * gy,
-            dtheta: end.theta - start.theta,
+            dx,
+            dy,
+            dtheta: wrap_pi(end.theta - start.theta),
+        }
+    }
+
+    /// The stride of a ground-frame displacement and turn from heading `theta`.
+    pub fn from_ground(displacement: [f64; 2], turn: f64, theta: f64) -> Self {
+        let [dx, dy] = rotate(displacement, -theta);
+        Self {
+            dx,
+            dy,
+            dtheta: turn,
         }
     }
 
     /// The ground-frame displacement of this stride from heading `theta`, m.
     pub fn in_ground(&self, theta: f64) -> [f64; 2] {
-        let (s, c) = theta.sin_cos();
-        [c * self.dx - s * self.dy, s * self.dx + c * self.dy]
+        rotate([self.dx, self.dy], theta)
     }
 
     /// Length of the displacement, m.
@@ -65,24 +81,38 @@ impl Stride {
     }
 }
 
+/// `v` turned by `angle` rad counter-clockwise.
+pub fn rotate(v: [f64; 2], angle: f64) -> [f64; 2] {
+    let (s, c) = angle.sin_cos();
+    [c * v[0] - s * v[1], s * v[0] + c * v[1]]
+}
+
 /// One gait of the table and its stride.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Entry {
     /// The gait.
     pub gait: GaitParams,
     /// Its motion over one cycle.
     pub stride: Stride,
+    /// The mesh frame's heading of the gait's shape at rest (at the start of a run from
+    /// the flat pose), rad.
+    pub offset: f64,
 }
+
+/// Longest stride a table may hold, m (ten times the robot's).
+pub const MAX_STRIDE: f64 = 1.0;
 
 /// The built-in table's file in the repository.
 pub const BUILTIN_FILE: &str = "crates/wormesh-control/tables/imc-shape.json";
 const BUILTIN: &str = include_str!("../tables/imc-shape.json");
 
 /// The format version of table files.
-pub const TABLE_FORMAT: u32 = 1;
+pub const TABLE_FORMAT: u32 = 2;
 
 /// Strides over a lattice of gaits on one formation and ground.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct VelocityTable {
     /// The file format ([`TABLE_FORMAT`]).
     pub format: u32,
@@ -135,6 +165,8 @@ impl VelocityTable {
             entries.push(Entry {
                 gait: params,
                 stride: Stride::of_twist(&twist, gait.active, gait.period()),
+                // The kinematic model moves the flat mesh.
+                offset: 0.0,
             });
         }
         Ok(Self {
@@ -188,18 +220,30 @@ impl VelocityTable {
         }
         for (k, e) in self.entries.iter().enumerate() {
             e.gait.direction()?;
-            if !e.stride.is_finite() {
+            let s = &e.stride;
+            let bounded = s.is_finite()
+                && s.dx.abs() <= MAX_STRIDE
+                && s.dy.abs() <= MAX_STRIDE
+                && s.dtheta.abs() <= std::f64::consts::PI;
+            if !bounded {
                 return Err(ControlError::invalid(
                     &format!("entries[{k}].stride"),
-                    format!("{:?}", e.stride),
-                    "finite numbers",
+                    format!("{s:?}"),
+                    &format!("|dx|, |dy| <= {MAX_STRIDE} m and |dtheta| <= pi rad"),
+                ));
+            }
+            if !(e.offset.is_finite() && e.offset.abs() <= std::f64::consts::PI) {
+                return Err(ControlError::invalid(
+                    &format!("entries[{k}].offset"),
+                    e.offset,
+                    "an angle in [-pi, pi] rad",
                 ));
             }
         }
         Ok(())
     }
 
-    /// Refuses a table made for another formation.
+    /// Refuses a table made for another formation, or whose gaits are not its lattice's.
     pub fn check_formation(&self, formation: &Formation) -> Result<(), ControlError> {
         if self.formation_digest != formation_digest(formation) {
             return Err(ControlError::invalid(
@@ -211,6 +255,23 @@ impl VelocityTable {
                     self.formation, self.formation_digest
                 ),
             ));
+        }
+        let params = self.lattice.params(formation);
+        if params.len() != self.entries.len() {
+            return Err(ControlError::invalid(
+                "entries",
+                format!("{} gaits", self.entries.len()),
+                &format!("the lattice's {} gaits, in its order", params.len()),
+            ));
+        }
+        for (k, (p, e)) in params.iter().zip(&self.entries).enumerate() {
+            if *p != e.gait {
+                return Err(ControlError::invalid(
+                    &format!("entries[{k}].gait"),
+                    e.gait.label(),
+                    &format!("the lattice's gait {k}: {}", p.label()),
+                ));
+            }
         }
         Ok(())
     }

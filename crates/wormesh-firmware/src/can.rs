@@ -7,7 +7,8 @@ use embedded_can::{ExtendedId, Frame, Id, StandardId};
 
 /// Identifier bases (standard 11-bit ids).
 pub mod id {
-    /// Start (data `[1, version]`) and stop (`[0]`), broadcast.
+    /// Start (data `[1, version]`), a gait change while running (`[2, version, blend
+    /// ms (u16), flags]`) and stop (`[0]`), broadcast.
     pub const START_STOP: u16 = 0x010;
     /// Time synchronisation beacon of the master, broadcast.
     pub const BEACON: u16 = 0x020;
@@ -127,6 +128,17 @@ pub enum Message {
     Start {
         /// Gait version to run.
         version: u8,
+    },
+    /// While running: change to the gait of `version` at once, blending the motor targets
+    /// from the running gait's over `blend_ms` at the running wave phase (no target jumps).
+    Change {
+        /// Gait version to change to.
+        version: u8,
+        /// Length of the blend, ms.
+        blend_ms: u16,
+        /// Fade the old wave out in the first half and the new one in during the second
+        /// (a change of the active chains passes through the flat pose).
+        through_flat: bool,
     },
     /// Stop (coast the motors, keep the gait).
     Stop,
@@ -268,6 +280,17 @@ impl Message {
                 d[1] = version;
                 (id::START_STOP, 2)
             }
+            Message::Change {
+                version,
+                blend_ms,
+                through_flat,
+            } => {
+                d[0] = 2;
+                d[1] = version;
+                d[2..4].copy_from_slice(&blend_ms.to_le_bytes());
+                d[4] = u8::from(through_flat);
+                (id::START_STOP, 5)
+            }
             Message::Stop => (id::START_STOP, 1),
             Message::Beacon { seq, turns } => {
                 d[..2].copy_from_slice(&seq.to_le_bytes());
@@ -371,6 +394,19 @@ impl Message {
                 Some(0) => {
                     want(1)?;
                     Ok(Message::Stop)
+                }
+                Some(2) => {
+                    want(5)?;
+                    let through_flat = match d[4] {
+                        0 => false,
+                        1 => true,
+                        _ => return Err(field(4)),
+                    };
+                    Ok(Message::Change {
+                        version: d[1],
+                        blend_ms: le16(d, 2),
+                        through_flat,
+                    })
                 }
                 Some(_) => Err(field(0)),
                 None => Err(DecodeError::Length {
@@ -523,6 +559,12 @@ mod tests {
             } else {
                 prop_assert!(false, "{back:?}");
             }
+        }
+
+        #[test]
+        fn a_gait_change_round_trips(v: u8, blend_ms: u16, through_flat: bool) {
+            let m = Message::Change { version: v, blend_ms, through_flat };
+            prop_assert_eq!(Message::decode(&m.encode().unwrap()), Ok(m));
         }
 
         #[test]

@@ -67,6 +67,22 @@ impl Default for NodeConfig {
     }
 }
 
+/// A gait change in progress: the waves changed from, blended out over `length` s from
+/// local time `start`.
+#[derive(Debug, Clone, Copy)]
+struct Blend {
+    from: [JmWave; 2],
+    start: f32,
+    length: f32,
+    through_flat: bool,
+}
+
+/// Smoothstep 3u^2 - 2u^3 on [0, 1] (the host's gait schedules blend by the same weight).
+fn smooth(u: f32) -> f32 {
+    let u = u.clamp(0.0, 1.0);
+    u * u * (3.0 - 2.0 * u)
+}
+
 /// One CM's firmware state.
 #[derive(Debug, Clone)]
 pub struct Node {
@@ -75,6 +91,10 @@ pub struct Node {
     state: NodeState,
     global: Option<(u8, f32, f32)>,
     waves: [Option<(u8, JmWave)>; 2],
+    /// A gait of another version than the running one, received while running.
+    next_global: Option<(u8, f32, f32)>,
+    next_waves: [Option<(u8, JmWave)>; 2],
+    blend: Option<Blend>,
     phase: f32,
     trim: f32,
     now: f32,
@@ -93,6 +113,9 @@ impl Node {
             state: NodeState::Idle,
             global: None,
             waves: [None, None],
+            next_global: None,
+            next_waves: [None, None],
+            blend: None,
             phase: 0.0,
             trim: 0.0,
             now: 0.0,
@@ -124,22 +147,86 @@ impl Node {
         self.now
     }
 
-    fn gait_complete(&self, version: u8) -> bool {
-        let global = matches!(self.global, Some((v, _, _)) if v == version);
+    fn complete(
+        &self,
+        global: &Option<(u8, f32, f32)>,
+        waves: &[Option<(u8, JmWave)>; 2],
+        version: u8,
+    ) -> bool {
+        let global = matches!(global, Some((v, _, _)) if *v == version);
         let jms = self
             .config
             .jms
             .iter()
-            .zip(&self.waves)
+            .zip(waves)
             .all(|(jm, w)| jm.is_none() || matches!(w, Some((v, _)) if *v == version));
         global && jms
+    }
+
+    fn gait_complete(&self, version: u8) -> bool {
+        self.complete(&self.global, &self.waves, version)
+    }
+
+    fn driving(&self) -> bool {
+        matches!(self.state, NodeState::Synchronising | NodeState::Running)
+    }
+
+    /// Whether a frame of gait `version` goes to the next gait (received while another
+    /// version runs) rather than the current one.
+    fn for_next(&self, version: u8) -> bool {
+        self.driving() && self.running != Some(version)
+    }
+
+    fn start(&mut self, version: u8) {
+        if self.gait_complete(version) {
+            self.running = Some(version);
+            self.state = NodeState::Synchronising;
+            self.locked = 0;
+            self.blend = None;
+            for p in self.pids.iter_mut().flatten() {
+                p.reset();
+            }
+        } else {
+            self.state = NodeState::Fault(Fault::IncompleteGait);
+        }
+    }
+
+    /// A change to gait `version` while running: the next gait becomes the current one
+    /// at once, its targets blended in from the old ones'. An incomplete next gait is
+    /// not started (the master repeats its frames); a node not running starts it.
+    fn change(&mut self, version: u8, blend_ms: u16, through_flat: bool) {
+        if !self.driving() {
+            self.start(version);
+            return;
+        }
+        if self.running == Some(version)
+            || !self.complete(&self.next_global, &self.next_waves, version)
+        {
+            return;
+        }
+        let from = [0, 1].map(|s| self.waves[s].map(|w| w.1).unwrap_or_default());
+        self.global = self.next_global.take();
+        self.waves = core::mem::take(&mut self.next_waves);
+        self.running = Some(version);
+        self.blend = (blend_ms > 0).then_some(Blend {
+            from,
+            start: self.now,
+            length: f32::from(blend_ms) * 1e-3,
+            through_flat,
+        });
     }
 
     /// Takes one message off the bus (at the node's local time).
     pub fn on_message(&mut self, msg: &Message) {
         self.last_frame = self.now;
         match *msg {
-            Message::GaitGlobal { version, w, beta } => self.global = Some((version, w, beta)),
+            Message::GaitGlobal { version, w, beta } => {
+                if self.for_next(version) {
+                    self.next_global = Some((version, w, beta));
+                } else {
+                    self.global = Some((version, w, beta));
+                }
+            }
             Message::GaitJm {
                 version,
                 jm,
@@ -147,27 +234,27 @@ impl Node {
                 delta,
                 psi,
             } => {
+                let next = self.for_next(version);
                 for (slot, mine) in self.config.jms.iter().enumerate() {
                     if *mine == Some(jm) {
-                        self.waves[slot] = Some((version, JmWave { a_m, delta, psi }));
+                        let wave = Some((version, JmWave { a_m, delta, psi }));
+                        if next {
+                            self.next_waves[slot] = wave;
+                        } else {
+                            self.waves[slot] = wave;
+                        }
                     }
                 }
             }
-            Message::Start { version } => {
-                let running = matches!(self.state, NodeState::Synchronising | NodeState::Running);
-                if running && self.running == Some(version) {
-                    // The master repeats its start: nothing to do.
-                } else if self.gait_complete(version) {
-                    self.running = Some(version);
-                    self.state = NodeState::Synchronising;
-                    self.locked = 0;
-                    for p in self.pids.iter_mut().flatten() {
-                        p.reset();
-                    }
-                } else {
-                    self.state = NodeState::Fault(Fault::IncompleteGait);
-                }
+            // (A repeat of the running gait's start changes nothing.)
+            Message::Start { version } if !(self.driving() && self.running == Some(version)) => {
+                self.start(version)
             }
+            Message::Change {
+                version,
+                blend_ms,
+                through_flat,
+            } => self.change(version, blend_ms, through_flat),
             Message::Stop if !matches!(self.state, NodeState::Fault(_)) => {
                 self.state = NodeState::Idle;
                 self.running = None;
@@ -202,22 +289,43 @@ impl Node {
         }
     }
 
-    /// The motor angle targets of both JMs (motor 1, motor 2) at the current phase, rad.
+    /// The motor angle targets of both JMs (motor 1, motor 2) at the current phase, rad;
+    /// during a gait change, the old and the new gait's blended.
     pub fn targets(&self) -> [[f32; 2]; 2] {
         let mut t = [[0.0; 2]; 2];
+        let weights = self.blend.map(|b| {
+            let u = (self.now - b.start) / b.length;
+            if b.through_flat {
+                (1.0 - smooth(2.0 * u), smooth(2.0 * u - 1.0))
+            } else {
+                (1.0 - smooth(u), smooth(u))
+            }
+        });
         for (slot, w) in self.waves.iter().enumerate() {
             if let Some((_, wave)) = w {
                 let (a, b) = wave.targets(self.phase);
                 t[slot] = [a, b];
+                if let (Some((w0, w1)), Some(blend)) = (weights, self.blend) {
+                    let (c, d) = blend.from[slot].targets(self.phase);
+                    t[slot] = [w0 * c + w1 * a, w0 * d + w1 * b];
+                }
             }
         }
         t
+    }
+
+    /// Whether a gait change is being blended in.
+    pub fn changing(&self) -> bool {
+        self.blend.is_some()
     }
 
     /// Advances the local clock by `dt` s with the motors at `angles` (rad) and returns
     /// the H-bridge commands.
     pub fn tick(&mut self, dt: f32, angles: [[f32; 2]; 2]) -> [[Command; 2]; 2] {
         self.now += dt;
+        if self.blend.is_some_and(|b| self.now - b.start >= b.length) {
+            self.blend = None;
+        }
         if self.now - self.last_frame > self.config.watchdog_s {
             self.state = NodeState::Fault(Fault::BusSilent);
         }
@@ -316,6 +424,95 @@ mod tests {
         assert_eq!(n.tick(0.001, [[0.0; 2]; 2])[0][0].mode, Mode::Brake);
         n.on_message(&Message::Start { version: 7 });
         assert_eq!(n.state(), NodeState::Synchronising);
+    }
+
+    /// Sends gait `version` (A_m `a_m`) to a node.
+    fn send_gait(n: &mut Node, version: u8, a_m: f32) {
+        n.on_message(&Message::GaitGlobal {
+            version,
+            w: 1.5,
+            beta: 0.0,
+        });
+        n.on_message(&Message::GaitJm {
+            version,
+            jm: 0,
+            a_m,
+            delta: 0.5,
+            psi: 1.0,
+        });
+    }
+
+    #[test]
+    fn a_gait_change_while_running_blends_the_targets_without_a_jump() {
+        let mut n = node();
+        n.on_message(&Message::Start { version: 7 });
+        let dt = 0.001;
+        for _ in 0..500 {
+            n.tick(dt, [[0.0; 2]; 2]);
+        }
+        // The next gait's frames do not touch the running one's targets.
+        let before = n.targets();
+        send_gait(&mut n, 8, 0.5);
+        assert_eq!(n.targets(), before);
+        // An incomplete or repeated change is ignored; a complete one blends over 1 s.
+        n.on_message(&Message::Change {
+            version: 9,
+            blend_ms: 1000,
+            through_flat: false,
+        });
+        assert!(!n.changing() && n.state() != NodeState::Fault(Fault::IncompleteGait));
+        n.on_message(&Message::Change {
+            version: 8,
+            blend_ms: 1000,
+            through_flat: false,
+        });
+        assert!(n.changing());
+        let mut last = n.targets();
+        let mut worst: f32 = 0.0;
+        for k in 0..1500 {
+            if k % 400 == 399 {
+                // The master repeats the change (and keeps the watchdog fed): no restart.
+                n.on_message(&Message::Change {
+                    version: 8,
+                    blend_ms: 1000,
+                    through_flat: false,
+                });
+            }
+            n.tick(dt, [[0.0; 2]; 2]);
+            let t = n.targets();
+            worst = worst
+                .max((t[0][0] - last[0][0]).abs())
+                .max((t[0][1] - last[0][1]).abs());
+            last = t;
+        }
+        // Steady rates are A_m w = 3 rad/s (3e-3 rad a tick); a jump would be ~2 rad.
+        assert!(worst < 6e-3, "{worst} rad in one tick");
+        assert!(!n.changing());
+        let new = JmWave {
+            a_m: 0.5,
+            delta: 0.5,
+            psi: 1.0,
+        }
+        .targets(n.phase());
+        assert!((last[0][0] - new.0).abs() < 1e-6 && (last[0][1] - new.1).abs() < 1e-6);
+        assert_eq!(n.state(), NodeState::Synchronising);
+    }
+
+    #[test]
+    fn a_change_through_the_flat_pose_is_zero_half_way() {
+        let mut n = node();
+        n.on_message(&Message::Start { version: 7 });
+        send_gait(&mut n, 8, 1.0);
+        n.on_message(&Message::Change {
+            version: 8,
+            blend_ms: 400,
+            through_flat: true,
+        });
+        for _ in 0..200 {
+            n.tick(0.001, [[0.0; 2]; 2]);
+        }
+        let t = n.targets();
+        assert!(t[0][0].abs() < 1e-5 && t[0][1].abs() < 1e-5, "{t:?}");
     }
 
     #[test]

@@ -48,15 +48,16 @@ pub fn terrain_key(terrain: &Terrain) -> String {
     format!("{} {:?}", terrain.name(), terrain)
 }
 
-/// The mean stride of the lattice gait `params` (at `w` rad/s) over cycles
-/// 2..=[`TABLE_CYCLES`] on `engine`: one entry of a table.
+/// One entry of a table: the mean stride of the lattice gait `params` (at `w` rad/s) over
+/// cycles 2..=[`TABLE_CYCLES`] on `engine`, in the mesh frame, and the mesh frame's
+/// heading at the start (the fit of the gait's shape at rest).
 pub fn measure_stride(
     formation: &Formation,
     terrain: &Terrain,
     engine: &EngineConfig,
     params: &GaitParams,
     w: f64,
-) -> Result<Stride, StudyError> {
+) -> Result<(Stride, f64), StudyError> {
     let gait = params.gait(formation, w)?;
     let run = RunConfig {
         cycles: TABLE_CYCLES as f64,
@@ -66,6 +67,7 @@ pub fn measure_stride(
     sim.run(|_| true)?;
     let per_cycle = (gait.period() / sim.dt()).round() as usize;
     let tr = &sim.trajectory;
+    let offset = mesh_pose(formation, tr, 0).theta;
     let mut sum = Stride::default();
     for c in 1..TABLE_CYCLES {
         let s = Stride::between(
@@ -77,11 +79,12 @@ pub fn measure_stride(
         sum.dtheta += s.dtheta;
     }
     let n = (TABLE_CYCLES - 1) as f64;
-    Ok(Stride {
+    let stride = Stride {
         dx: sum.dx / n,
         dy: sum.dy / n,
         dtheta: sum.dtheta / n,
-    })
+    };
+    Ok((stride, offset))
 }
 
 /// Measures the table of `lattice` on `formation` over `terrain` with `engine`, in
@@ -103,7 +106,7 @@ pub fn measure_table(
         p.gait(formation, lattice.w)?;
     }
     progress.start("measuring the gaits", params.len() as u64);
-    let strides: Vec<Result<Stride, StudyError>> = params
+    let strides: Vec<Result<(Stride, f64), StudyError>> = params
         .par_iter()
         .map(|p| {
             if cancel.is_cancelled() {
@@ -117,9 +120,11 @@ pub fn measure_table(
     progress.finish();
     let mut entries = Vec::with_capacity(params.len());
     for (p, s) in params.iter().zip(strides) {
+        let (stride, offset) = s?;
         entries.push(Entry {
             gait: *p,
-            stride: s?,
+            stride,
+            offset,
         });
     }
     let settings = serde_json::to_string(&engine_settings(engine, None)).unwrap_or_default();

@@ -10,7 +10,7 @@ use serde::Serialize;
 use std::path::{Path as FsPath, PathBuf};
 use wormesh_control::{
     ControllerSettings, Follower, FollowerSettings, GaitController, HeadingMode, MocapConfig,
-    MotionCapture, Path, Plan, Stride, VelocityTable,
+    MotionCapture, Order, Path, Plan, Stride, VelocityTable,
 };
 use wormesh_core::angle::wrap_pi;
 use wormesh_core::kinematics::Pose2;
@@ -176,16 +176,6 @@ fn check(job: &Follow) -> Result<(), StudyError> {
     }
     job.mocap.check()?;
     job.engine.check(&job.formation)?;
-    if let EngineConfig::Rapier(c) = &job.engine {
-        if c.drive == wormesh_sim::engine::rapier::Drive::Firmware {
-            return Err(StudyError::out_of_range(
-                "--engine",
-                "rapier-firmware",
-                "an engine that takes gait changes during a run (shape, shape-inertial, \
-                 rapier): the simulated CAN bus does not carry gait updates yet",
-            ));
-        }
-    }
     Ok(())
 }
 
@@ -199,18 +189,94 @@ pub fn follow(
 ) -> Result<Followed, StudyError> {
     let wall = std::time::Instant::now();
     check(job)?;
-    let mut controller = GaitController::new(
+    let controller = GaitController::new(
         &job.formation,
         job.table.clone(),
         ControllerSettings::default(),
     )?;
     let period = controller.period();
+    if job.mocap.latency >= period {
+        return Err(StudyError::out_of_range(
+            "--mocap-latency",
+            format!("{} s", job.mocap.latency),
+            &format!("less than a gait cycle ({period} s): a pose must arrive within a cycle"),
+        ));
+    }
+    let follower = |start_heading: f64| {
+        Follower::new(
+            job.path.clone(),
+            job.heading,
+            FollowerSettings::default(),
+            start_heading,
+        )
+    };
+    // The first gait, from the start pose: the origin, the body frame's heading.
+    let start = Pose2 {
+        x: 0.0,
+        y: 0.0,
+        theta: 0.0,
+    };
+    let (reach, max_turn) = (controller.longest_stride(), controller.largest_turn());
+    let order = follower(0.0).order(&start, reach, max_turn);
+    let plan = controller.plan(
+        Stride::from_ground(order.displacement, order.turn, 0.0),
+        None,
+    );
+    // The mesh starts in that gait's shape: its heading is the shape's fit at rest, the
+    // heading to hold.
+    let mut follower = follower(controller.offset(plan.index));
+    let start = Pose2 {
+        theta: controller.offset(plan.index),
+        ..start
+    };
+    let order = follower.order(&start, reach, max_turn);
+    let run_config = RunConfig {
+        cycles: job.max_cycles as f64,
+        dt: None,
+    };
+    progress.start("setting up the engine", 0);
+    let sim = Simulation::new(
+        &job.formation,
+        Box::new(GaitSequence::new(controller.gait(plan.index).clone())),
+        &job.terrain,
+        &job.engine,
+        run_config,
+    );
+    progress.finish();
+    let sim = sim?;
+    let per_cycle = (period / sim.dt()).round() as usize;
+    if sim.total_steps() as f64 > crate::jobs::MAX_SAMPLES {
+        return Err(StudyError::out_of_range(
+            "--max-cycles",
+            job.max_cycles,
+            &format!(
+                "at most {:.0} cycles of {per_cycle} steps with this engine ({:e} trajectory \
+                 samples)",
+                crate::jobs::MAX_SAMPLES / per_cycle as f64,
+                crate::jobs::MAX_SAMPLES
+            ),
+        ));
+    }
+    if job.mocap.rate * sim.dt() > 1.0 + 1e-9 {
+        return Err(StudyError::out_of_range(
+            "--mocap-rate",
+            format!("{} Hz", job.mocap.rate),
+            &format!(
+                "at most one sample a time step of the engine ({:.1} Hz)",
+                1.0 / sim.dt()
+            ),
+        ));
+    }
     let settings = serde_json::json!({
         "formation": FormationRecord::of(&job.formation),
         "terrain": TerrainRecord::of(&job.terrain),
         "engine": {"name": job.engine.label(), "settings": engine_settings(&job.engine, None)},
         "controller": {"name": job.controller, "table": controller.table().fingerprint()},
-        "path": {"name": job.path.name, "points": job.path.points, "headings": job.path.headings},
+        "path": {
+            "name": job.path.name,
+            "waypoints": job.path.points.len(),
+            "digest": job.path.digest(),
+        },
         "heading": format!("{:?}", job.heading),
         "mocap": mocap_record(&job.mocap),
         "max_cycles": job.max_cycles,
@@ -225,15 +291,17 @@ pub fn follow(
         job.force,
     )?;
     folder.clear(&["summary.json", "path.png", "path.svg"]);
-    let result = run(
-        job,
-        &mut controller,
+    let state = Loop {
+        controller,
+        follower,
+        plan,
+        start_order: order,
+        reach,
+        max_turn,
         period,
-        &mut folder,
-        wall,
-        progress,
-        cancel,
-    );
+        per_cycle,
+    };
+    let result = run(job, state, sim, &mut folder, wall, (progress, cancel));
     match result {
         Ok(done) if done.summary.interrupted => {
             let at = format!("stopped at t = {:.2} s", done.summary.time_s);
@@ -254,69 +322,39 @@ fn mocap_record(m: &MocapConfig) -> serde_json::Value {
     })
 }
 
-/// The body-frame stride wanted from a ground-frame displacement and turn at `heading`.
-fn body_stride(displacement: [f64; 2], turn: f64, heading: f64) -> Stride {
-    let (s, c) = heading.sin_cos();
-    Stride {
-        dx: c * displacement[0] + s * displacement[1],
-        dy: -s * displacement[0] + c * displacement[1],
-        dtheta: turn,
-    }
+/// The loop's state from `follow`'s set-up: the controller, the follower and the first
+/// plan.
+struct Loop {
+    controller: GaitController,
+    follower: Follower,
+    plan: Plan,
+    start_order: Order,
+    reach: f64,
+    max_turn: f64,
+    period: f64,
+    per_cycle: usize,
 }
 
 fn run(
     job: &Follow,
-    controller: &mut GaitController,
-    period: f64,
+    state: Loop,
+    mut sim: Simulation,
     folder: &mut RunFolder,
     wall: std::time::Instant,
-    progress: &dyn Progress,
-    cancel: &Cancel,
+    (progress, cancel): (&dyn Progress, &Cancel),
 ) -> Result<Followed, StudyError> {
     let formation = &job.formation;
-    let mut follower = Follower::new(
-        job.path.clone(),
-        job.heading,
-        FollowerSettings::default(),
-        0.0,
-    );
-    let (reach, max_turn) = (controller.longest_stride(), controller.largest_turn());
+    let Loop {
+        mut controller,
+        mut follower,
+        mut plan,
+        start_order,
+        reach,
+        max_turn,
+        period,
+        per_cycle,
+    } = state;
     let mut mocap = MotionCapture::new(job.mocap)?;
-    // The first gait, from the start pose (known exactly: the origin).
-    let start = Pose2 {
-        x: 0.0,
-        y: 0.0,
-        theta: 0.0,
-    };
-    let order = follower.order(&start, reach, max_turn);
-    let mut plan = controller.plan(body_stride(order.displacement, order.turn, 0.0), None);
-    let run = RunConfig {
-        cycles: job.max_cycles as f64,
-        dt: None,
-    };
-    progress.start("setting up the engine", 0);
-    let sim = Simulation::new(
-        formation,
-        Box::new(GaitSequence::new(controller.gait(plan.index).clone())),
-        &job.terrain,
-        &job.engine,
-        run,
-    );
-    progress.finish();
-    let mut sim = sim?;
-    let per_cycle = (period / sim.dt()).round() as usize;
-    if sim.total_steps() as f64 > crate::jobs::MAX_SAMPLES {
-        return Err(StudyError::out_of_range(
-            "--max-cycles",
-            job.max_cycles,
-            &format!(
-                "at most {:.0} cycles of {per_cycle} steps with this engine ({:e} trajectory \
-                 samples)",
-                crate::jobs::MAX_SAMPLES / per_cycle as f64,
-                crate::jobs::MAX_SAMPLES
-            ),
-        ));
-    }
     let csv_path = job.out.join("trajectory.csv");
     let mut csv = TrajectoryWriter::create(&csv_path, &sim.trajectory.bodies)?;
     folder.wrote(&csv_path)?;
@@ -327,19 +365,6 @@ fn run(
         error: e.into(),
     })?;
     folder.wrote(&cycles_path)?;
-    let truth = |sim: &Simulation| -> Pose2 {
-        mesh_pose(formation, &sim.trajectory, sim.trajectory.len() - 1)
-    };
-    let mut samples: Vec<Pose2> = vec![truth(&sim)];
-    let mut headings_wanted: Vec<Option<f64>> = vec![follower.heading_at(0.0)];
-    let mut cross: Vec<f64> = vec![job.path.distance([0.0, 0.0])];
-    let mut outlines: Vec<Vec<[f64; 2]>> = vec![sim.trajectory.row(0)[1..].to_vec()];
-    let (mut changes, mut switches, mut saturated) = (0, 0, usize::from(plan.saturated));
-    let mut steady_from = 0.0;
-    let mut measured_at_boundary: Option<Pose2> = None;
-    let mut reached = order.done;
-    let mut interrupted = false;
-    let mut written: Result<(), ExportError> = Ok(());
     let write_row =
         |w: &mut csv::Writer<std::fs::File>, row: &CycleRow| -> Result<(), ExportError> {
             w.serialize(row)
@@ -349,8 +374,64 @@ fn run(
                     error: std::io::Error::other(e.to_string()),
                 })
         };
+    // The true pose: the COM and the mesh frame's heading.
+    let truth = |sim: &Simulation| -> Pose2 {
+        mesh_pose(formation, &sim.trajectory, sim.trajectory.len() - 1)
+    };
+    let start = truth(&sim);
+    let row = |cycle: usize,
+               t: f64,
+               now: &Pose2,
+               seen: &Pose2,
+               order: &Order,
+               next: &Plan,
+               controller: &GaitController,
+               cross: f64| CycleRow {
+        cycle,
+        t_s: t,
+        x_mm: mm(now.x),
+        y_mm: mm(now.y),
+        heading_deg: now.theta.to_degrees(),
+        cross_track_mm: mm(cross),
+        progress_mm: mm(order.progress),
+        measured_x_mm: mm(seen.x),
+        measured_y_mm: mm(seen.y),
+        measured_heading_deg: wrap_pi(seen.theta).to_degrees(),
+        want_dx_mm: mm(next.wanted.dx),
+        want_dy_mm: mm(next.wanted.dy),
+        want_turn_deg: next.wanted.dtheta.to_degrees(),
+        predicted_dx_mm: mm(next.predicted.dx),
+        predicted_dy_mm: mm(next.predicted.dy),
+        predicted_turn_deg: next.predicted.dtheta.to_degrees(),
+        saturated: next.saturated && !order.done,
+        gait: controller.gait(next.index).name.clone(),
+    };
+    let mut written = write_row(
+        &mut cycles_csv,
+        &row(
+            0,
+            0.0,
+            &start,
+            &start,
+            &start_order,
+            &plan,
+            &controller,
+            0.0,
+        ),
+    );
+    // The cycle samples (after the start) the errors are measured on.
+    let mut samples: Vec<Pose2> = Vec::new();
+    let mut headings_wanted: Vec<Option<f64>> = Vec::new();
+    let mut cross: Vec<f64> = Vec::new();
+    let mut outlines: Vec<Vec<[f64; 2]>> = vec![sim.trajectory.row(0)[1..].to_vec()];
+    let (mut changes, mut switches) = (0, 0);
+    let mut saturated = usize::from(plan.saturated && !start_order.done);
+    let mut steady_from = 0.0;
+    let mut measured_at_boundary: Option<Pose2> = None;
+    let mut reached = start_order.done;
+    let mut interrupted = false;
     progress.start("following", job.max_cycles as u64);
-    while !reached && !sim.done() {
+    while !reached && !sim.done() && written.is_ok() {
         if cancel.is_cancelled() {
             interrupted = true;
             break;
@@ -406,38 +487,29 @@ fn run(
         if cycle.is_multiple_of(4) {
             outlines.push(sim.trajectory.row(sim.trajectory.len() - 1)[1..].to_vec());
         }
-        let wanted = body_stride(order.displacement, order.turn, estimate.theta);
-        let next: Plan = if order.done {
-            plan
+        // No plan for a cycle that will not run.
+        let last = order.done || sim.done();
+        let wanted = Stride::from_ground(order.displacement, order.turn, estimate.theta);
+        let next = if last {
+            Plan { wanted, ..plan }
         } else {
             controller.plan(wanted, Some(plan.index))
         };
-        let row = CycleRow {
+        let record = row(
             cycle,
-            t_s: t,
-            x_mm: mm(now.x),
-            y_mm: mm(now.y),
-            heading_deg: now.theta.to_degrees(),
-            cross_track_mm: mm(*cross.last().unwrap_or(&0.0)),
-            progress_mm: mm(order.progress),
-            measured_x_mm: mm(estimate.x),
-            measured_y_mm: mm(estimate.y),
-            measured_heading_deg: estimate.theta.to_degrees(),
-            want_dx_mm: mm(wanted.dx),
-            want_dy_mm: mm(wanted.dy),
-            want_turn_deg: wanted.dtheta.to_degrees(),
-            predicted_dx_mm: mm(next.predicted.dx),
-            predicted_dy_mm: mm(next.predicted.dy),
-            predicted_turn_deg: next.predicted.dtheta.to_degrees(),
-            saturated: next.saturated && !order.done,
-            gait: controller.gait(next.index).name.clone(),
-        };
-        written = written.and_then(|_| write_row(&mut cycles_csv, &row));
-        if written.is_err() {
-            break;
-        }
+            t,
+            &now,
+            &estimate,
+            &order,
+            &next,
+            &controller,
+            cross[cross.len() - 1],
+        );
+        written = written.and_then(|_| write_row(&mut cycles_csv, &record));
         if order.done {
             reached = true;
+        }
+        if last || written.is_err() {
             break;
         }
         saturated += usize::from(next.saturated);
@@ -468,11 +540,18 @@ fn run(
         .filter_map(|(p, h)| h.map(|h| wrap_pi(p.theta - h).to_degrees()))
         .collect();
     let rms = |v: &[f64]| (v.iter().map(|x| x * x).sum::<f64>() / v.len().max(1) as f64).sqrt();
-    let travelled: f64 = samples
+    let travelled: f64 = std::iter::once(&start)
+        .chain(&samples)
+        .collect::<Vec<_>>()
         .windows(2)
         .map(|w| (w[1].x - w[0].x).hypot(w[1].y - w[0].y))
         .sum();
+    let cycles = sim.steps_done() / per_cycle;
     let time_s = sim.time();
+    let timed = cycles as f64 * period;
+    let path_samples: Vec<Pose2> = std::iter::once(start)
+        .chain(samples.iter().copied())
+        .collect();
     let stem = job.out.join("path");
     let title = format!(
         "{} of `{}` on {}, {}",
@@ -483,7 +562,7 @@ fn run(
     );
     for file in plot::write(
         &stem,
-        &plot_of(&title, &job.path, &sim, &samples, &outlines),
+        &plot_of(&title, &job.path, &sim, &path_samples, &outlines),
     )? {
         folder.wrote(&file)?;
     }
@@ -498,12 +577,14 @@ fn run(
         cross_track_max_mm: mm(cross.iter().copied().fold(0.0, f64::max)),
         heading_rms_deg: (!heading_errors.is_empty()).then(|| rms(&heading_errors)),
         measured: "on the true centre of mass, sampled once a gait cycle at the same phase \
-                   (the wiggle within a cycle is not tracking error); cross-track is the \
-                   distance from the path; headings are the mesh frame's (the least-squares fit of the flat layout to the CMs)"
+                   (the wiggle within a cycle is not tracking error), from the first cycle's \
+                   end; cross-track is the distance from the path; headings are the mesh \
+                   frame's (the least-squares fit of the flat layout to the CMs); `reached` is the controller's judgement on \
+                   the measured pose"
             .into(),
         time_s,
-        cycles: time_s.div_euclid(period).round() as usize,
-        mean_speed_mm_s: if time_s > 0.0 { mm(travelled) / time_s } else { 0.0 },
+        cycles,
+        mean_speed_mm_s: if timed > 0.0 { mm(travelled) / timed } else { 0.0 },
         gait_changes: changes,
         chain_switches: switches,
         saturated_cycles: saturated,

@@ -8,6 +8,7 @@ use crate::progress::{Cancel, Progress};
 use rayon::prelude::*;
 use serde::Serialize;
 use wormesh_control::{GaitController, Stride};
+use wormesh_core::angle::wrap_pi;
 use wormesh_core::Formation;
 use wormesh_sim::{EngineConfig, Terrain};
 
@@ -60,10 +61,6 @@ pub fn grid() -> Vec<Stride> {
     out
 }
 
-fn wrap_deg(a: f64) -> f64 {
-    (a + 180.0).rem_euclid(360.0) - 180.0
-}
-
 /// Runs the check: each wanted stride planned from a standing start, its gait measured
 /// on `engine` as a table entry is.
 pub fn open_loop(
@@ -88,7 +85,7 @@ pub fn open_loop(
             }
             let plan = controller.plan(*want, None);
             let params = controller.table().entries[plan.index].gait;
-            let got = measure_stride(formation, terrain, engine, &params, w)?;
+            let (got, _) = measure_stride(formation, terrain, engine, &params, w)?;
             progress.advance(1);
             let dir = |s: &Stride| s.dy.atan2(s.dx).to_degrees();
             Ok(OpenLoopRow {
@@ -100,7 +97,7 @@ pub fn open_loop(
                 achieved_direction_deg: dir(&got),
                 achieved_length_mm: got.length() * 1e3,
                 achieved_turn_deg: got.dtheta.to_degrees(),
-                direction_error_deg: wrap_deg(dir(&got) - dir(want)),
+                direction_error_deg: wrap_pi((dir(&got) - dir(want)).to_radians()).to_degrees(),
                 length_ratio: got.length() / want.length(),
             })
         })

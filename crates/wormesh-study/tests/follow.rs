@@ -32,7 +32,7 @@ fn run(name: &str, path: Path, heading: HeadingMode, engine: EngineConfig) -> Fo
         heading,
         mocap: MocapConfig::default(),
         max_cycles: 400,
-        blend: 0.25,
+        blend: 0.1,
         command: "follow".into(),
         out: out(name),
         force: true,
@@ -88,8 +88,9 @@ fn the_square_is_followed_within_15_mm_rms_and_40_mm_max() {
 }
 
 /// Every joint target of the run moves by less than 5e-3 rad within 1 ms: the steady
-/// gaits move at most A w = 0.6 rad/s, a blend over a quarter cycle (1 s) of two gaits
-/// at most about twice that; a jump would be of the order of the amplitudes (0.1-0.4 rad).
+/// gaits move at most A w = 0.6 rad/s, a blend of two gaits over a tenth of a cycle
+/// (0.4 s, half of it for a change of chains) at most about 3 rad/s; a jump would be of
+/// the order of the amplitudes (0.1-0.4 rad) within one step.
 fn assert_no_target_jump(schedule: &GaitSequence, duration: f64) {
     let f = Formation::imc();
     let h = 1e-3;
@@ -150,6 +151,22 @@ fn the_rapier_engine_follows_the_square_within_twice_the_shape_figures() {
 }
 
 #[test]
+fn the_firmware_drive_follows_the_square_within_twice_the_shape_figures() {
+    // The gait changes travel as CAN frames on the simulated bus; the nodes blend them.
+    let s = run(
+        "square-firmware",
+        Path::preset("square").unwrap(),
+        HeadingMode::Hold,
+        EngineConfig::rapier(wormesh_sim::engine::rapier::Drive::Firmware),
+    )
+    .summary;
+    assert!(s.reached, "{s:?}");
+    assert!(s.cross_track_rms_mm <= 30.0, "{}", s.cross_track_rms_mm);
+    assert!(s.cross_track_max_mm <= 80.0, "{}", s.cross_track_max_mm);
+    assert!(s.final_error_mm <= 40.0, "{}", s.final_error_mm);
+}
+
+#[test]
 fn the_builtin_table_is_what_the_engine_measures_today() {
     // A table that the engine no longer reproduces would steer by stale numbers:
     // re-measure gaits spread over it (both chains, every kind of gait).
@@ -159,7 +176,7 @@ fn the_builtin_table_is_what_the_engine_measures_today() {
     let n = table.entries.len();
     for k in [0, n / 7, 2 * n / 5, n / 2 + 3, 4 * n / 5, n - 1] {
         let e = &table.entries[k];
-        let s = measure_stride(
+        let (s, offset) = measure_stride(
             &f,
             &flat(),
             &EngineConfig::default(),
@@ -167,6 +184,10 @@ fn the_builtin_table_is_what_the_engine_measures_today() {
             table.lattice.w,
         )
         .unwrap();
+        assert!(
+            (offset - e.offset).abs() <= 1e-9,
+            "entry {k}: offset {offset}"
+        );
         let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 + 1e-6 * b.abs();
         assert!(
             close(s.dx, e.stride.dx)

@@ -53,26 +53,26 @@ pub struct SteerArgs {
     /// (the analytic no-slip model).
     #[arg(long, default_value = "builtin")]
     pub controller: String,
-    /// Pose feedback: samples per second, Hz.
-    #[arg(long, default_value_t = 10.0)]
+    /// Pose feedback: samples per second, Hz (0.1 to one a time step of the engine).
+    #[arg(long, default_value_t = 10.0, allow_negative_numbers = true)]
     pub mocap_rate: f64,
-    /// Pose feedback: delay of each sample, s.
-    #[arg(long, default_value_t = 0.05)]
+    /// Pose feedback: delay of each sample, s (0 to less than a gait cycle).
+    #[arg(long, default_value_t = 0.05, allow_negative_numbers = true)]
     pub mocap_latency: f64,
-    /// Pose feedback: standard deviation of each coordinate, mm.
-    #[arg(long, default_value_t = 1.0)]
+    /// Pose feedback: standard deviation of each coordinate, mm (0 to 1000).
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     pub mocap_noise_mm: f64,
-    /// Pose feedback: standard deviation of the heading, deg.
-    #[arg(long, default_value_t = 0.5)]
+    /// Pose feedback: standard deviation of the heading, deg (0 to 180).
+    #[arg(long, default_value_t = 0.5, allow_negative_numbers = true)]
     pub mocap_noise_deg: f64,
     /// Seed of the pose feedback's noise.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Most gait cycles before giving up (1..=100000).
+    /// Most gait cycles before giving up (1..=100000, and at most 1e7 time steps).
     #[arg(long, default_value_t = 400)]
     pub max_cycles: usize,
     /// Window of a gait change, as a fraction of a cycle (0.05..=1).
-    #[arg(long, default_value_t = 0.25)]
+    #[arg(long, default_value_t = 0.1, allow_negative_numbers = true)]
     pub blend: f64,
     /// Output directory [default: out/follow/<path> or out/goto/<x>_<y>, with the engine
     /// when it is not the default].
@@ -247,6 +247,12 @@ fn job(
 }
 
 fn report(job: &Follow, s: &SteerArgs) -> Result<()> {
+    if job.out.is_file() {
+        bail!(
+            "`--out` = {} is a file: give a folder for the run's outputs",
+            job.out.display()
+        );
+    }
     let done = follow(job, &Bar::new(s.json), &cancel())?;
     let r = &done.summary;
     if s.json {
@@ -309,12 +315,14 @@ fn report(job: &Follow, s: &SteerArgs) -> Result<()> {
 
 /// Runs `wormesh follow`.
 pub fn run_follow(args: &FollowArgs) -> Result<()> {
-    let path = if Path::preset(&args.path).is_ok() || !std::path::Path::new(&args.path).exists() {
-        Path::preset(&args.path)?
-    } else {
-        let text = std::fs::read_to_string(&args.path)
-            .with_context(|| format!("reading path file {}", args.path))?;
-        Path::from_toml(&args.path, &text)?
+    let path = match Path::preset(&args.path) {
+        Ok(preset) => preset,
+        Err(_) if std::path::Path::new(&args.path).is_file() => {
+            let text = std::fs::read_to_string(&args.path)
+                .with_context(|| format!("reading path file {}", args.path))?;
+            Path::from_toml(&args.path, &text)?
+        }
+        Err(not_preset) => bail!("{not_preset} (no file of that name either)"),
     };
     let heading = match args.heading {
         Some(HeadingArg::Hold) => HeadingMode::Hold,
@@ -336,13 +344,17 @@ pub fn run_follow(args: &FollowArgs) -> Result<()> {
 
 /// Runs `wormesh goto`.
 pub fn run_goto(args: &GotoArgs) -> Result<()> {
+    let far = wormesh_control::path::MAX_EXTENT * 1e3;
     for (field, v) in [("X_MM", args.x_mm), ("Y_MM", args.y_mm)] {
-        if !v.is_finite() {
-            bail!("`{field}` = {v} is out of range: allowed a finite number of mm");
+        if !(v.is_finite() && v.abs() <= far) {
+            bail!("`{field}` = {v:e} mm is out of range: allowed [-{far:e}, {far:e}] mm");
         }
     }
-    if let Some(h) = args.heading.filter(|h| !h.is_finite()) {
-        bail!("`--heading` = {h} is out of range: allowed a finite number of degrees");
+    if let Some(h) = args
+        .heading
+        .filter(|h| !(h.is_finite() && h.abs() <= 360.0))
+    {
+        bail!("`--heading` = {h:e} deg is out of range: allowed [-360, 360] deg");
     }
     let goal = [args.x_mm * 1e-3, args.y_mm * 1e-3];
     let path = Path::to_goal(goal, args.heading.map(f64::to_radians))?;

@@ -61,6 +61,8 @@ pub struct MeshBus {
     next_beacon: f64,
     next_gait: f64,
     gait: Vec<Message>,
+    /// The version of the gait in `gait`.
+    version: u8,
     rng: u64,
     /// Frames sent by the master.
     pub sent: u64,
@@ -110,6 +112,7 @@ impl MeshBus {
             next_beacon: 0.0,
             next_gait: 0.0,
             gait: Vec::new(),
+            version: 1,
             sent: 0,
             lost: 0,
             silent: false,
@@ -119,6 +122,41 @@ impl MeshBus {
         bus.gait = wormesh_robot::gait_messages(formation, gait, 1)?;
         bus.gait.push(Message::Start { version: 1 });
         Ok(bus)
+    }
+
+    /// Changes the mesh to `gait` from now on: its frames under the next version and a
+    /// change blended over `blend` s (through the flat pose when `through_flat`), sent at
+    /// the next tick and repeated every second like the start; the master's phase runs
+    /// on at the new gait's rate. An error when the gait's frames cannot be sent or the
+    /// blend is longer than the protocol's 65.535 s.
+    pub fn change_to(
+        &mut self,
+        formation: &Formation,
+        gait: &Gait,
+        blend: f64,
+        through_flat: bool,
+    ) -> Result<(), RobotError> {
+        let blend_ms = (blend * 1e3).round();
+        if !(0.0..=f64::from(u16::MAX)).contains(&blend_ms) {
+            return Err(RobotError::OutOfRange {
+                field: "blend".into(),
+                value: format!("{blend} s"),
+                allowed: "0 to 65.535 s in 1 ms steps".into(),
+            });
+        }
+        // Versions 1..=255 in turn (0 is never used).
+        let version = self.version % 255 + 1;
+        let mut frames = wormesh_robot::gait_messages(formation, gait, version)?;
+        frames.push(Message::Change {
+            version,
+            blend_ms: blend_ms as u16,
+            through_flat,
+        });
+        self.gait = frames;
+        self.version = version;
+        self.w = gait.w;
+        self.next_gait = self.time;
+        Ok(())
     }
 
     fn send(&mut self, m: Message) {

@@ -55,6 +55,8 @@ pub(crate) struct HingeState {
 /// The firmware nodes and their motors.
 pub(crate) struct Firmware {
     bus: MeshBus,
+    /// The gait last sent to the nodes.
+    sent: Gait,
     /// (node, slot) of each JM's motors; None for JMs no node drives.
     slots: Vec<Option<(usize, usize)>>,
     stiffness: f64,
@@ -90,10 +92,43 @@ impl Firmware {
             .collect();
         Ok(Self {
             bus,
+            sent: gait.clone(),
             slots,
             stiffness,
             damping,
         })
+    }
+
+    /// The gait last sent to the nodes.
+    pub fn sent(&self) -> &Gait {
+        &self.sent
+    }
+
+    /// Sends a change to `gait` over the bus, blended over `blend` s (through the flat
+    /// pose when the active chains change).
+    pub fn change_to(
+        &mut self,
+        formation: &Formation,
+        gait: &Gait,
+        blend: f64,
+        through_flat: bool,
+    ) -> Result<(), SimError> {
+        self.bus
+            .change_to(formation, gait, blend, through_flat)
+            .map_err(|e| SimError::Config {
+                field: "gait".into(),
+                value: gait.name.clone(),
+                allowed: format!("a gait the CAN bus can carry ({e})"),
+            })?;
+        self.sent = gait.clone();
+        Ok(())
+    }
+
+    /// Drives the motors of the JMs `gait` makes active (the others are held by the mesh).
+    pub fn drive_active_of(&mut self, gait: &Gait) {
+        self.slots = (0..self.slots.len())
+            .map(|k| gait.wave(k).and(self.bus.slot_of(k)))
+            .collect();
     }
 
     /// Whether JM `jm`'s pitch and yaw come from its motors.

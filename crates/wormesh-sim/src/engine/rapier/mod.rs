@@ -25,7 +25,7 @@ use actuation::{Firmware, HingeState};
 use mesh::Mesh;
 use rapier3d_f64::prelude::*;
 use wormesh_core::gait::JointTargets;
-use wormesh_core::schedule::GaitSchedule;
+use wormesh_core::schedule::{GaitSchedule, Segment};
 use wormesh_core::{Formation, GRAVITY};
 
 /// Settings of the joint-level engine.
@@ -285,10 +285,13 @@ impl<'a> Rapier<'a> {
                 if !(h.driven && active) {
                     continue;
                 }
-                let target = match &self.firmware {
-                    Some(fw) if fw.drives(h.jm) => {
-                        Firmware::mechanism_target(schedule.first(), h.jm, h.kind, t)
+                let target = match (&self.firmware, schedule.segment(t)) {
+                    (Some(fw), Segment::Steady { gait, phase }) if fw.drives(h.jm) => {
+                        // At the schedule's phase (w t for a fixed gait).
+                        Firmware::mechanism_target(gait, h.jm, h.kind, phase / gait.w)
                     }
+                    // The nodes blend a change by their own clock: not tracking error.
+                    (Some(fw), Segment::Blend { .. }) if fw.drives(h.jm) => continue,
                     _ => h.target(schedule, t),
                 };
                 if let Some((q, _)) = h.state(&self.world) {
@@ -380,17 +383,27 @@ impl Engine for Rapier<'_> {
         dt: f64,
         stats: &mut ContactStats,
     ) -> Result<(), SimError> {
-        if self.firmware.is_some() && schedule.changes() {
-            return Err(SimError::Config {
-                field: "schedule".into(),
-                value: "a gait change".into(),
-                allowed: "one gait with the firmware drive (gait changes over the simulated CAN bus are not modelled yet)".into(),
-            });
+        let segment = schedule.segment(t);
+        if let Some(fw) = &mut self.firmware {
+            // A change of the schedule goes to the nodes as a change frame, blended over
+            // what is left of its window.
+            let (lead, blend, flat) = match segment {
+                Segment::Steady { gait, .. } => (gait, 0.0, false),
+                Segment::Blend {
+                    from, to, change, ..
+                } => (to, change.end() - t, from.active != to.active),
+            };
+            if !lead.same_motion(fw.sent()) {
+                fw.change_to(self.formation, lead, blend, flat)?;
+            }
         }
-        let active = schedule.segment(t).direction();
+        let active = segment.direction();
         if active != self.mesh.active {
             self.mesh
                 .set_active(&mut self.world, self.formation, active, &self.config);
+            if let Some(fw) = &mut self.firmware {
+                fw.drive_active_of(segment.gait());
+            }
         }
         self.drive(schedule, t, t + dt);
         self.world.step();
