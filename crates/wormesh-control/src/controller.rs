@@ -160,6 +160,12 @@ impl GaitController {
         c.dtheta = 0.5 * c.dtheta + 0.5 * (observed.dtheta - table.dtheta);
     }
 
+    /// How far gait `k`'s predicted stride misses `target`, m (weighted norm).
+    fn miss(&self, k: usize, target: &Stride) -> f64 {
+        let p = self.predicted(k);
+        self.norm(p.dx - target.dx, p.dy - target.dy, p.dtheta - target.dtheta)
+    }
+
     fn norm(&self, dx: f64, dy: f64, dtheta: f64) -> f64 {
         let r = self.settings.turn_length;
         (dx * dx + dy * dy + r * r * dtheta * dtheta).sqrt()
@@ -174,7 +180,7 @@ impl GaitController {
         if let Some(k) = current {
             let p = self.predicted(k);
             let size = self.norm(wanted.dx, wanted.dy, wanted.dtheta).max(s.floor);
-            let miss = self.norm(p.dx - wanted.dx, p.dy - wanted.dy, p.dtheta - wanted.dtheta);
+            let miss = self.miss(k, &wanted);
             if miss / size <= s.tolerance {
                 return Plan {
                     index: k,
@@ -197,8 +203,7 @@ impl GaitController {
             // Among the gaits that match within the tolerance, the cheapest.
             let mut best: Option<(f64, f64, usize)> = None;
             for k in 0..self.gaits.len() {
-                let p = self.predicted(k);
-                let miss = self.norm(p.dx - target.dx, p.dy - target.dy, p.dtheta - target.dtheta);
+                let miss = self.miss(k, &target);
                 if miss / size > s.tolerance {
                     continue;
                 }
@@ -232,11 +237,11 @@ impl GaitController {
         let mut nearest = (f64::INFINITY, 0);
         let mut shortest = (f64::INFINITY, 0);
         for k in 0..self.gaits.len() {
-            let p = self.predicted(k);
-            let miss = self.norm(p.dx - wanted.dx, p.dy - wanted.dy, p.dtheta - wanted.dtheta);
+            let miss = self.miss(k, &wanted);
             if miss < nearest.0 {
                 nearest = (miss, k);
             }
+            let p = self.predicted(k);
             let length = self.norm(p.dx, p.dy, p.dtheta);
             if length < shortest.0 {
                 shortest = (length, k);
@@ -246,9 +251,7 @@ impl GaitController {
         let (miss, index) = if nearest.0 < still {
             nearest
         } else {
-            let p = self.predicted(shortest.1);
-            let miss = self.norm(p.dx - wanted.dx, p.dy - wanted.dy, p.dtheta - wanted.dtheta);
-            (miss, shortest.1)
+            (self.miss(shortest.1, &wanted), shortest.1)
         };
         Plan {
             index,

@@ -135,13 +135,13 @@ fn the_circle_is_followed_with_the_heading_tangent_within_25_mm_rms() {
     );
 }
 
-#[test]
-fn the_rapier_engine_follows_the_square_within_twice_the_shape_figures() {
+/// The square on a joint-level engine: within twice the shape engine's figures.
+fn assert_square_within_twice(name: &str, drive: wormesh_sim::engine::rapier::Drive) {
     let s = run(
-        "square-rapier",
+        name,
         Path::preset("square").unwrap(),
         HeadingMode::Hold,
-        EngineConfig::rapier(wormesh_sim::engine::rapier::Drive::Servo),
+        EngineConfig::rapier(drive),
     )
     .summary;
     assert!(s.reached, "{s:?}");
@@ -151,19 +151,17 @@ fn the_rapier_engine_follows_the_square_within_twice_the_shape_figures() {
 }
 
 #[test]
+fn the_rapier_engine_follows_the_square_within_twice_the_shape_figures() {
+    assert_square_within_twice("square-rapier", wormesh_sim::engine::rapier::Drive::Servo);
+}
+
+#[test]
 fn the_firmware_drive_follows_the_square_within_twice_the_shape_figures() {
     // The gait changes travel as CAN frames on the simulated bus; the nodes blend them.
-    let s = run(
+    assert_square_within_twice(
         "square-firmware",
-        Path::preset("square").unwrap(),
-        HeadingMode::Hold,
-        EngineConfig::rapier(wormesh_sim::engine::rapier::Drive::Firmware),
-    )
-    .summary;
-    assert!(s.reached, "{s:?}");
-    assert!(s.cross_track_rms_mm <= 30.0, "{}", s.cross_track_rms_mm);
-    assert!(s.cross_track_max_mm <= 80.0, "{}", s.cross_track_max_mm);
-    assert!(s.final_error_mm <= 40.0, "{}", s.final_error_mm);
+        wormesh_sim::engine::rapier::Drive::Firmware,
+    );
 }
 
 #[test]
