@@ -123,6 +123,18 @@ fn bad_steering_input_names_the_field_before_any_work() {
             vec!["goto", "100", "0", "--formation", "wormesh2-prototype"],
             vec!["formation", "control table"],
         ),
+        (
+            vec!["goto", "100", "0", "--pose-timeout", "0.1"],
+            vec!["--pose-timeout", "latency plus its sample interval"],
+        ),
+        (
+            vec!["goto", "100", "0", "--pose-timeout", "inf"],
+            vec!["--pose-timeout", "[0.05, 60]"],
+        ),
+        (
+            vec!["goto", "100", "0", "--mocap-dropout", "-1"],
+            vec!["--mocap-dropout", "[0, 1e6]"],
+        ),
     ] {
         let out = wormesh(&dir, &args);
         let e = String::from_utf8_lossy(&out.stderr);
@@ -180,4 +192,38 @@ fn control_table_writes_a_table_that_follow_takes() {
     );
     assert_eq!(s["reached"], true, "{s}");
     assert_eq!(s["controller"], "table:t.json");
+}
+
+#[test]
+fn goto_with_the_pose_feedback_gone_silent_ends_in_the_safe_state_with_an_error() {
+    let dir = scratch("goto-silent");
+    let out = wormesh(
+        &dir,
+        &[
+            "goto",
+            "300",
+            "0",
+            "--mocap-dropout",
+            "6",
+            "--json",
+            "--out",
+            "g",
+        ],
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{err}");
+    assert!(
+        err.contains("safe state") && err.contains("results so far kept"),
+        "{err}"
+    );
+    let s: serde_json::Value = serde_json::from_slice(&out.stdout).expect("the summary");
+    assert!(
+        s["halted"].as_str().unwrap().contains("--pose-timeout 1 s"),
+        "{s}"
+    );
+    assert_eq!(s["reached"], false);
+    assert!(num(&s, "halt_drift_mm") < 1e-6, "{s}");
+    let run: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("g/run.json")).unwrap()).unwrap();
+    assert_eq!(run["status"], "failed", "{run}");
 }

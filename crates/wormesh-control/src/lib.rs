@@ -11,9 +11,12 @@
 //!   kinematic model (a [`VelocityTable`]);
 //! * [`controller`]: from a wanted stride to a gait ([`GaitController`]);
 //! * [`path`] and [`follower`]: paths and the cross-track law ([`Follower`]);
-//! * [`mocap`]: the pose feedback as a motion-capture system gives it.
+//! * [`mocap`]: the pose feedback as a motion-capture system gives it;
+//! * [`pose_feed`]: poses from an external source (the robot's motion capture);
+//! * [`pilot`]: the decision of each cycle, the same on a simulation and on the robot.
 //!
-//! The closed loop with an engine is `wormesh_study::follow`.
+//! The closed loop with an engine is `wormesh_study::follow`; on the robot,
+//! `wormesh_robot::follow`.
 #![warn(missing_docs)]
 
 pub mod controller;
@@ -22,6 +25,8 @@ pub mod follower;
 pub mod lattice;
 pub mod mocap;
 pub mod path;
+pub mod pilot;
+pub mod pose_feed;
 pub mod table;
 
 pub use controller::{ControllerSettings, GaitController, Plan};
@@ -30,4 +35,6 @@ pub use follower::{Follower, FollowerSettings, HeadingMode, Order};
 pub use lattice::{GaitParams, Lattice};
 pub use mocap::{MocapConfig, MotionCapture};
 pub use path::Path;
+pub use pilot::{Decision, GaitChange, Pilot};
+pub use pose_feed::PoseFeed;
 pub use table::{Stride, VelocityTable};

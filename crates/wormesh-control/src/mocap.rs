@@ -21,6 +21,8 @@ pub struct MocapConfig {
     pub heading_noise: f64,
     /// Seed of the noise.
     pub seed: u64,
+    /// The instant from which no more samples are taken (the source goes silent), s.
+    pub dropout: Option<f64>,
 }
 
 impl Default for MocapConfig {
@@ -31,6 +33,7 @@ impl Default for MocapConfig {
             position_noise: 0.001,
             heading_noise: 0.5f64.to_radians(),
             seed: 1,
+            dropout: None,
         }
     }
 }
@@ -72,7 +75,11 @@ impl MocapConfig {
             0.0,
             180.0,
             "a standard deviation in [0, 180] deg",
-        )
+        )?;
+        match self.dropout {
+            Some(d) => check("--mocap-dropout", d, 0.0, 1e6, "an instant in [0, 1e6] s"),
+            None => Ok(()),
+        }
     }
 }
 
@@ -108,9 +115,9 @@ impl MotionCapture {
         })
     }
 
-    /// Whether a sample is due at time `t` s.
+    /// Whether a sample is due at time `t` s (never from the dropout on).
     pub fn due(&self, t: f64) -> bool {
-        t + 1e-12 >= self.next
+        t + 1e-12 >= self.next && self.config.dropout.is_none_or(|d| t < d)
     }
 
     fn gaussian(&mut self) -> f64 {

@@ -135,6 +135,17 @@ pub trait GaitSchedule: Send + Sync + Debug {
     fn as_sequence_mut(&mut self) -> Option<&mut GaitSequence> {
         None
     }
+
+    /// The instant from which the schedule holds its targets (the safe state: waves
+    /// stopped, joints braked where they are), s; None while the waves run.
+    fn halt(&self) -> Option<f64> {
+        None
+    }
+
+    /// Whether the schedule holds its targets at time `t` s.
+    fn halted(&self, t: f64) -> bool {
+        self.halt().is_some_and(|h| t >= h)
+    }
 }
 
 /// A fixed gait: Eq. 1 with theta = w t for the whole run.
@@ -175,6 +186,9 @@ impl Change {
 /// Why a gait cannot be appended to a sequence.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ScheduleError {
+    /// A halted sequence takes no more gaits.
+    #[error("the run was halted at t = {0} s (the safe state): it takes no more gait changes")]
+    Halted(f64),
     /// A change must start after the previous one has finished.
     #[error(
         "a gait change at t = {at} s starts before the previous change ends (t = {previous_end} s)"
@@ -200,6 +214,7 @@ pub enum ScheduleError {
 pub struct GaitSequence {
     gaits: Vec<Gait>,
     changes: Vec<Change>,
+    halt: Option<f64>,
 }
 
 /// Smoothstep 3u^2 - 2u^3 on [0, 1] (C1: target rates stay continuous).
@@ -220,6 +235,7 @@ impl GaitSequence {
         Self {
             gaits: vec![gait],
             changes: Vec::new(),
+            halt: None,
         }
     }
 
@@ -235,6 +251,9 @@ impl GaitSequence {
 
     /// Changes to `gait` from time `at` s, blended over `duration` s.
     pub fn change_to(&mut self, gait: Gait, at: f64, duration: f64) -> Result<(), ScheduleError> {
+        if let Some(h) = self.halt {
+            return Err(ScheduleError::Halted(h));
+        }
         for (field, value) in [("at", at), ("duration", duration)] {
             if !(value.is_finite() && value >= 0.0) {
                 return Err(ScheduleError::Invalid { field, value });
@@ -255,8 +274,23 @@ impl GaitSequence {
         Ok(())
     }
 
-    /// The master phase at time `t` s, rad: the integral of the blended rate.
+    /// Holds every target from time `at` s on (the safe state: the waves stop and the
+    /// joints stay where they are, at rest). A second halt keeps the first.
+    pub fn halt_at(&mut self, at: f64) -> Result<(), ScheduleError> {
+        if !(at.is_finite() && at >= 0.0) {
+            return Err(ScheduleError::Invalid {
+                field: "at",
+                value: at,
+            });
+        }
+        self.halt.get_or_insert(at);
+        Ok(())
+    }
+
+    /// The master phase at time `t` s, rad: the integral of the blended rate (held from
+    /// the halt on).
     pub fn phase(&self, t: f64) -> f64 {
+        let t = self.halt.map_or(t, |h| t.min(h));
         // The last change that has started, if any.
         let Some(c) = self.changes.iter().rev().find(|c| t >= c.start) else {
             return self.gaits[0].w * t;
@@ -272,6 +306,7 @@ impl GaitSequence {
 
 impl GaitSchedule for GaitSequence {
     fn segment(&self, t: f64) -> Segment<'_> {
+        let t = self.halt.map_or(t, |h| t.min(h));
         let phase = self.phase(t);
         for c in &self.changes {
             if t < c.start {
@@ -315,6 +350,10 @@ impl GaitSchedule for GaitSequence {
 
     fn as_sequence_mut(&mut self) -> Option<&mut GaitSequence> {
         Some(self)
+    }
+
+    fn halt(&self) -> Option<f64> {
+        self.halt
     }
 }
 
@@ -437,5 +476,31 @@ mod tests {
             s.change_to(a, 4.0, 1.0),
             Err(ScheduleError::Overlap { .. })
         ));
+    }
+
+    #[test]
+    fn a_halt_holds_every_target_even_within_a_change_and_refuses_later_changes() {
+        let f = Formation::imc();
+        let a = gait(&f, "fig9a", &[]);
+        let b = gait(&f, "table3", &[]);
+        let mut s = GaitSequence::new(a.clone());
+        s.change_to(b.clone(), 3.0, 2.0).unwrap();
+        s.halt_at(4.0).unwrap();
+        assert!(s.halted(4.0) && !s.halted(3.999));
+        for k in 0..f.jms().len() {
+            let held = s.targets(k, 4.0);
+            for t in [4.5, 10.0, 100.0] {
+                assert_eq!(s.targets(k, t), held, "{} at {t} s", f.jms()[k].name);
+            }
+        }
+        assert_eq!(s.phase(50.0), s.phase(4.0));
+        assert_ne!(s.targets(0, 3.5), s.targets(0, 4.0));
+        assert!(matches!(
+            s.change_to(a, 6.0, 1.0),
+            Err(ScheduleError::Halted(h)) if h == 4.0
+        ));
+        // A second halt keeps the first.
+        s.halt_at(9.0).unwrap();
+        assert_eq!(s.halt(), Some(4.0));
     }
 }

@@ -8,7 +8,7 @@ use embedded_can::{ExtendedId, Frame, Id, StandardId};
 /// Identifier bases (standard 11-bit ids).
 pub mod id {
     /// Start (data `[1, version]`), a gait change while running (`[2, version, blend
-    /// ms (u16), flags]`) and stop (`[0]`), broadcast.
+    /// ms (u16), flags]`), stop (`[0]`) and halt (`[3]`), broadcast.
     pub const START_STOP: u16 = 0x010;
     /// Time synchronisation beacon of the master, broadcast.
     pub const BEACON: u16 = 0x020;
@@ -108,6 +108,8 @@ pub enum StateCode {
     Running = 2,
     /// Faulted, motors braked.
     Fault = 3,
+    /// Halted by the master: waves stopped, motors braked, until the next start.
+    Halted = 4,
 }
 
 /// Why a node faulted.
@@ -142,6 +144,9 @@ pub enum Message {
     },
     /// Stop (coast the motors, keep the gait).
     Stop,
+    /// The safe state: stop the waves and brake the motors until the next [`Message::Start`]
+    /// (a gait change does not leave it).
+    Halt,
     /// The master's wave phase.
     Beacon {
         /// Sequence number.
@@ -292,6 +297,10 @@ impl Message {
                 (id::START_STOP, 5)
             }
             Message::Stop => (id::START_STOP, 1),
+            Message::Halt => {
+                d[0] = 3;
+                (id::START_STOP, 1)
+            }
             Message::Beacon { seq, turns } => {
                 d[..2].copy_from_slice(&seq.to_le_bytes());
                 d[2..6].copy_from_slice(&turns.to_le_bytes());
@@ -395,6 +404,10 @@ impl Message {
                     want(1)?;
                     Ok(Message::Stop)
                 }
+                Some(3) => {
+                    want(1)?;
+                    Ok(Message::Halt)
+                }
                 Some(2) => {
                     want(5)?;
                     let through_flat = match d[4] {
@@ -469,6 +482,7 @@ impl Message {
                 1 => StateCode::Synchronising,
                 2 => StateCode::Running,
                 3 => StateCode::Fault,
+                4 => StateCode::Halted,
                 _ => return Err(field(0)),
             };
             return Ok(Message::Heartbeat {
@@ -583,6 +597,23 @@ mod tests {
             // Half a milliradian of resolution, plus f32 rounding of the values.
             prop_assert!((p[0] - phi).abs() <= 5e-4 + 1e-6 * phi.abs() && (u[1] + duty).abs() <= 4e-3);
         }
+    }
+
+    #[test]
+    fn halt_is_its_own_one_byte_frame_and_a_halted_heartbeat_decodes() {
+        let f = Message::Halt.encode().unwrap();
+        assert_eq!((f.dlc(), f.data()[0]), (1, 3));
+        assert_eq!(Message::decode(&f), Ok(Message::Halt));
+        assert_ne!(
+            Message::decode(&Message::Stop.encode().unwrap()),
+            Ok(Message::Halt)
+        );
+        let h = Message::Heartbeat {
+            node: 4,
+            state: StateCode::Halted,
+            uptime_ms: 7,
+        };
+        assert_eq!(Message::decode(&h.encode().unwrap()), Ok(h));
     }
 
     #[test]

@@ -26,6 +26,9 @@ pub enum NodeState {
     Running,
     /// Faulted: motors braked.
     Fault(Fault),
+    /// Halted by the master (the safe state): waves stopped, motors braked, until the
+    /// next start.
+    Halted,
 }
 
 /// Settings of a node.
@@ -250,11 +253,17 @@ impl Node {
             Message::Start { version } if !(self.driving() && self.running == Some(version)) => {
                 self.start(version)
             }
+            // Only a start leaves the safe state (not a change still in flight).
             Message::Change {
                 version,
                 blend_ms,
                 through_flat,
-            } => self.change(version, blend_ms, through_flat),
+            } if self.state != NodeState::Halted => self.change(version, blend_ms, through_flat),
+            Message::Halt if !matches!(self.state, NodeState::Fault(_)) => {
+                self.state = NodeState::Halted;
+                self.running = None;
+                self.blend = None;
+            }
             Message::Stop if !matches!(self.state, NodeState::Fault(_)) => {
                 self.state = NodeState::Idle;
                 self.running = None;
@@ -340,7 +349,7 @@ impl Node {
             pwm: 0,
         };
         match self.state {
-            NodeState::Fault(_) => [[hbridge::brake(top); 2]; 2],
+            NodeState::Fault(_) | NodeState::Halted => [[hbridge::brake(top); 2]; 2],
             NodeState::Idle => [[coast; 2]; 2],
             NodeState::Synchronising | NodeState::Running => {
                 let targets = self.targets();
@@ -366,6 +375,7 @@ impl Node {
             NodeState::Synchronising => StateCode::Synchronising,
             NodeState::Running => StateCode::Running,
             NodeState::Fault(_) => StateCode::Fault,
+            NodeState::Halted => StateCode::Halted,
         };
         Message::Heartbeat {
             node: self.config.node,
@@ -513,6 +523,42 @@ mod tests {
         }
         let t = n.targets();
         assert!(t[0][0].abs() < 1e-5 && t[0][1].abs() < 1e-5, "{t:?}");
+    }
+
+    #[test]
+    fn halt_stops_the_wave_and_brakes_until_the_next_start_not_a_change() {
+        let mut n = node();
+        n.on_message(&Message::Start { version: 7 });
+        for _ in 0..300 {
+            n.tick(0.001, [[0.0; 2]; 2]);
+        }
+        n.on_message(&Message::Halt);
+        assert_eq!(n.state(), NodeState::Halted);
+        let phase = n.phase();
+        for _ in 0..300 {
+            // The master repeats the halt (and keeps the watchdog fed).
+            n.on_message(&Message::Halt);
+            let c = n.tick(0.001, [[0.0; 2]; 2]);
+            assert!(c.iter().flatten().all(|c| c.mode == Mode::Brake));
+        }
+        assert_eq!(n.phase(), phase, "the wave stopped");
+        // A change still in flight does not leave the safe state; a start does.
+        send_gait(&mut n, 8, 1.0);
+        n.on_message(&Message::Change {
+            version: 8,
+            blend_ms: 100,
+            through_flat: false,
+        });
+        assert_eq!(n.state(), NodeState::Halted);
+        assert!(matches!(
+            n.heartbeat(),
+            Message::Heartbeat {
+                state: StateCode::Halted,
+                ..
+            }
+        ));
+        n.on_message(&Message::Start { version: 8 });
+        assert_eq!(n.state(), NodeState::Synchronising);
     }
 
     #[test]

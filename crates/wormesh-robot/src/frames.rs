@@ -40,6 +40,9 @@ pub enum RobotError {
     /// The bus failed.
     #[error("CAN bus: {0}")]
     Bus(String),
+    /// The pose source failed or said nothing.
+    #[error("{0}")]
+    Pose(String),
 }
 
 /// Checks that `value` (a w in rad/s or an A_m in rad) is one the protocol carries: at

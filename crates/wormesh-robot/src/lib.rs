@@ -2,8 +2,10 @@
 //!
 //! The host side of the robot's CAN bus (docs/can-protocol.md): a gait as the messages
 //! the firmware nodes run ([`gait_messages`], the same frames the simulated bus of
-//! `wormesh-sim` carries), and the bus itself ([`Transport`]: a [`Loopback`] for dry runs
-//! and tests, Linux SocketCAN behind the cargo feature `socketcan`).
+//! `wormesh-sim` carries), the bus [`Master`] (gait, changes, beacons, the halt), the bus
+//! itself ([`Transport`]: a [`Loopback`] for dry runs and tests, Linux SocketCAN behind
+//! the cargo feature `socketcan`), and the closed loop on the robot ([`follow`]) with
+//! its pose sources ([`pose_source`]).
 //!
 //! ```
 //! use wormesh_core::{Formation, Gait};
@@ -21,7 +23,10 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod follow;
 mod frames;
+mod master;
+pub mod pose_source;
 #[cfg(feature = "socketcan")]
 mod socket;
 mod transport;
@@ -29,6 +34,7 @@ mod transport;
 pub use frames::{
     encode, gait_frames, gait_messages, RobotError, PROTOCOL_MAX, PROTOCOL_RESOLUTION,
 };
+pub use master::{Master, REPEAT_PERIOD};
 #[cfg(feature = "socketcan")]
 pub use socket::SocketCan;
 pub use transport::{candump, Loopback, Transport};

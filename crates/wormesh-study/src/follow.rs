@@ -9,8 +9,7 @@ use crate::progress::{Cancel, Progress};
 use serde::Serialize;
 use std::path::{Path as FsPath, PathBuf};
 use wormesh_control::{
-    ControllerSettings, Follower, FollowerSettings, GaitController, HeadingMode, MocapConfig,
-    MotionCapture, Order, Path, Plan, Stride, VelocityTable,
+    Decision, HeadingMode, MocapConfig, MotionCapture, Path, Pilot, VelocityTable,
 };
 use wormesh_core::angle::wrap_pi;
 use wormesh_core::kinematics::Pose2;
@@ -42,6 +41,8 @@ pub struct Follow {
     pub heading: HeadingMode,
     /// The pose feedback.
     pub mocap: MocapConfig,
+    /// Longest silence of the pose feedback before the safe state, s.
+    pub pose_timeout: f64,
     /// Most gait cycles before giving up.
     pub max_cycles: usize,
     /// The blend window of a gait change, as a fraction of a cycle.
@@ -64,6 +65,11 @@ pub struct FollowSummary {
     pub reached: bool,
     /// The run was stopped by Ctrl-C.
     pub interrupted: bool,
+    /// Why the mesh was brought to its safe state (the pose feedback went silent), if it
+    /// was.
+    pub halted: Option<String>,
+    /// How far the COM moved from the instant of the safe state to the end, mm.
+    pub halt_drift_mm: Option<f64>,
     /// Distance of the COM from the path's end at the last cycle, mm.
     pub final_error_mm: f64,
     /// Heading error at the end, deg (when the heading is controlled).
@@ -167,11 +173,11 @@ fn check(job: &Follow) -> Result<(), StudyError> {
             "1..=100000",
         ));
     }
-    if !(job.blend.is_finite() && (0.05..=1.0).contains(&job.blend)) {
+    if !(job.pose_timeout.is_finite() && (0.05..=60.0).contains(&job.pose_timeout)) {
         return Err(StudyError::out_of_range(
-            "--blend",
-            job.blend,
-            "a fraction of a cycle in [0.05, 1]",
+            "--pose-timeout",
+            format!("{} s", job.pose_timeout),
+            "a silence in [0.05, 60] s",
         ));
     }
     job.mocap.check()?;
@@ -189,12 +195,14 @@ pub fn follow(
 ) -> Result<Followed, StudyError> {
     let wall = std::time::Instant::now();
     check(job)?;
-    let controller = GaitController::new(
+    let pilot = Pilot::new(
         &job.formation,
         job.table.clone(),
-        ControllerSettings::default(),
+        job.path.clone(),
+        job.heading,
+        job.blend,
     )?;
-    let period = controller.period();
+    let period = pilot.period();
     if job.mocap.latency >= period {
         return Err(StudyError::out_of_range(
             "--mocap-latency",
@@ -202,34 +210,14 @@ pub fn follow(
             &format!("less than a gait cycle ({period} s): a pose must arrive within a cycle"),
         ));
     }
-    let follower = |start_heading: f64| {
-        Follower::new(
-            job.path.clone(),
-            job.heading,
-            FollowerSettings::default(),
-            start_heading,
-        )
-    };
-    // The first gait, from the start pose: the origin, the body frame's heading.
-    let start = Pose2 {
-        x: 0.0,
-        y: 0.0,
-        theta: 0.0,
-    };
-    let (reach, max_turn) = (controller.longest_stride(), controller.largest_turn());
-    let order = follower(0.0).order(&start, reach, max_turn);
-    let plan = controller.plan(
-        Stride::from_ground(order.displacement, order.turn, 0.0),
-        None,
-    );
-    // The mesh starts in that gait's shape: its heading is the shape's fit at rest, the
-    // heading to hold.
-    let mut follower = follower(controller.offset(plan.index));
-    let start = Pose2 {
-        theta: controller.offset(plan.index),
-        ..start
-    };
-    let order = follower.order(&start, reach, max_turn);
+    let first_pose = job.mocap.latency + 1.0 / job.mocap.rate;
+    if job.pose_timeout <= first_pose {
+        return Err(StudyError::out_of_range(
+            "--pose-timeout",
+            format!("{} s", job.pose_timeout),
+            &format!("more than the feedback's latency plus its sample interval ({first_pose} s)"),
+        ));
+    }
     let run_config = RunConfig {
         cycles: job.max_cycles as f64,
         dt: None,
@@ -237,7 +225,7 @@ pub fn follow(
     progress.start("setting up the engine", 0);
     let sim = Simulation::new(
         &job.formation,
-        Box::new(GaitSequence::new(controller.gait(plan.index).clone())),
+        Box::new(GaitSequence::new(pilot.gait().clone())),
         &job.terrain,
         &job.engine,
         run_config,
@@ -271,7 +259,7 @@ pub fn follow(
         "formation": FormationRecord::of(&job.formation),
         "terrain": TerrainRecord::of(&job.terrain),
         "engine": {"name": job.engine.label(), "settings": engine_settings(&job.engine, None)},
-        "controller": {"name": job.controller, "table": controller.table().fingerprint()},
+        "controller": {"name": job.controller, "table": pilot.controller().table().fingerprint()},
         "path": {
             "name": job.path.name,
             "waypoints": job.path.points.len(),
@@ -281,6 +269,7 @@ pub fn follow(
         "mocap": mocap_record(&job.mocap),
         "max_cycles": job.max_cycles,
         "blend": job.blend,
+        "pose_timeout_s": job.pose_timeout,
     });
     let mut folder = RunFolder::claim(
         &job.out,
@@ -291,21 +280,23 @@ pub fn follow(
         job.force,
     )?;
     folder.clear(&["summary.json", "path.png", "path.svg"]);
-    let state = Loop {
-        controller,
-        follower,
-        plan,
-        start_order: order,
-        reach,
-        max_turn,
-        period,
+    let result = run(
+        job,
+        pilot,
+        sim,
         per_cycle,
-    };
-    let result = run(job, state, sim, &mut folder, wall, (progress, cancel));
+        &mut folder,
+        wall,
+        (progress, cancel),
+    );
     match result {
         Ok(done) if done.summary.interrupted => {
             let at = format!("stopped at t = {:.2} s", done.summary.time_s);
             folder.end(Status::Interrupted, Some(at))?;
+            Ok(done)
+        }
+        Ok(done) if done.summary.halted.is_some() => {
+            folder.end(Status::Failed, done.summary.halted.clone())?;
             Ok(done)
         }
         other => folder.close(other),
@@ -319,41 +310,20 @@ fn mocap_record(m: &MocapConfig) -> serde_json::Value {
         "noise_mm": m.position_noise * 1e3,
         "noise_deg": m.heading_noise.to_degrees(),
         "seed": m.seed,
+        "dropout_s": m.dropout,
     })
-}
-
-/// The loop's state from `follow`'s set-up: the controller, the follower and the first
-/// plan.
-struct Loop {
-    controller: GaitController,
-    follower: Follower,
-    plan: Plan,
-    start_order: Order,
-    reach: f64,
-    max_turn: f64,
-    period: f64,
-    per_cycle: usize,
 }
 
 fn run(
     job: &Follow,
-    state: Loop,
+    mut pilot: Pilot,
     mut sim: Simulation,
+    per_cycle: usize,
     folder: &mut RunFolder,
     wall: std::time::Instant,
     (progress, cancel): (&dyn Progress, &Cancel),
 ) -> Result<Followed, StudyError> {
     let formation = &job.formation;
-    let Loop {
-        mut controller,
-        mut follower,
-        mut plan,
-        start_order,
-        reach,
-        max_turn,
-        period,
-        per_cycle,
-    } = state;
     let mut mocap = MotionCapture::new(job.mocap)?;
     let csv_path = job.out.join("trajectory.csv");
     let mut csv = TrajectoryWriter::create(&csv_path, &sim.trajectory.bodies)?;
@@ -379,57 +349,44 @@ fn run(
         mesh_pose(formation, &sim.trajectory, sim.trajectory.len() - 1)
     };
     let start = truth(&sim);
-    let row = |cycle: usize,
-               t: f64,
-               now: &Pose2,
-               seen: &Pose2,
-               order: &Order,
-               next: &Plan,
-               controller: &GaitController,
-               cross: f64| CycleRow {
-        cycle,
-        t_s: t,
-        x_mm: mm(now.x),
-        y_mm: mm(now.y),
-        heading_deg: now.theta.to_degrees(),
-        cross_track_mm: mm(cross),
-        progress_mm: mm(order.progress),
-        measured_x_mm: mm(seen.x),
-        measured_y_mm: mm(seen.y),
-        measured_heading_deg: wrap_pi(seen.theta).to_degrees(),
-        want_dx_mm: mm(next.wanted.dx),
-        want_dy_mm: mm(next.wanted.dy),
-        want_turn_deg: next.wanted.dtheta.to_degrees(),
-        predicted_dx_mm: mm(next.predicted.dx),
-        predicted_dy_mm: mm(next.predicted.dy),
-        predicted_turn_deg: next.predicted.dtheta.to_degrees(),
-        saturated: next.saturated && !order.done,
-        gait: controller.gait(next.index).name.clone(),
+    let row =
+        |cycle: usize, t: f64, now: &Pose2, d: &Decision, pilot: &Pilot, cross: f64| CycleRow {
+            cycle,
+            t_s: t,
+            x_mm: mm(now.x),
+            y_mm: mm(now.y),
+            heading_deg: now.theta.to_degrees(),
+            cross_track_mm: mm(cross),
+            progress_mm: mm(d.order.progress),
+            measured_x_mm: mm(d.estimate.x),
+            measured_y_mm: mm(d.estimate.y),
+            measured_heading_deg: wrap_pi(d.estimate.theta).to_degrees(),
+            want_dx_mm: mm(d.plan.wanted.dx),
+            want_dy_mm: mm(d.plan.wanted.dy),
+            want_turn_deg: d.plan.wanted.dtheta.to_degrees(),
+            predicted_dx_mm: mm(d.plan.predicted.dx),
+            predicted_dy_mm: mm(d.plan.predicted.dy),
+            predicted_turn_deg: d.plan.predicted.dtheta.to_degrees(),
+            saturated: d.plan.saturated && !d.order.done,
+            gait: pilot.controller().gait(d.plan.index).name.clone(),
+        };
+    let first = Decision {
+        estimate: start,
+        order: *pilot.start_order(),
+        plan: *pilot.plan(),
+        change: None,
     };
-    let mut written = write_row(
-        &mut cycles_csv,
-        &row(
-            0,
-            0.0,
-            &start,
-            &start,
-            &start_order,
-            &plan,
-            &controller,
-            0.0,
-        ),
-    );
+    let mut written = write_row(&mut cycles_csv, &row(0, 0.0, &start, &first, &pilot, 0.0));
     // The cycle samples (after the start) the errors are measured on.
     let mut samples: Vec<Pose2> = Vec::new();
     let mut headings_wanted: Vec<Option<f64>> = Vec::new();
     let mut cross: Vec<f64> = Vec::new();
     let mut outlines: Vec<Vec<[f64; 2]>> = vec![sim.trajectory.row(0)[1..].to_vec()];
-    let (mut changes, mut switches) = (0, 0);
-    let mut saturated = usize::from(plan.saturated && !start_order.done);
-    let mut steady_from = 0.0;
-    let mut measured_at_boundary: Option<Pose2> = None;
-    let mut reached = start_order.done;
+    let mut reached = pilot.start_order().done;
     let mut interrupted = false;
+    // The safe state: when the feedback is silent for longer than the timeout, the waves
+    // stop and the joints are held; the run goes on for a cycle to show the mesh at rest.
+    let mut halted: Option<(f64, String, Pose2)> = None;
     progress.start("following", job.max_cycles as u64);
     while !reached && !sim.done() && written.is_ok() {
         if cancel.is_cancelled() {
@@ -449,90 +406,74 @@ fn run(
         if mocap.due(t) {
             mocap.sample(t, truth(&sim));
         }
+        let arrived = mocap.latest(t).map_or(0.0, |m| m.t + job.mocap.latency);
+        if halted.is_none() && t - arrived > job.pose_timeout {
+            let sequence = sim
+                .schedule_mut()
+                .as_sequence_mut()
+                .ok_or_else(|| StudyError::Invalid("the run's schedule cannot be halted".into()))?;
+            sequence.halt_at(t)?;
+            halted = Some((
+                t,
+                format!(
+                    "no pose for {:.2} s (more than --pose-timeout {} s) at t = {t:.2} s: the \
+                     mesh was brought to its safe state (waves stopped, joints held)",
+                    t - arrived,
+                    job.pose_timeout
+                ),
+                truth(&sim),
+            ));
+        }
         if !sim.steps_done().is_multiple_of(per_cycle) {
             continue;
         }
-        // A cycle boundary: record, learn, re-plan.
+        // A cycle boundary: record, re-plan.
         written = written
             .and_then(|_| csv.write_new(&sim.trajectory))
             .and_then(|_| csv.flush());
         progress.advance(1);
         let now = truth(&sim);
+        samples.push(now);
+        let cycle = sim.steps_done() / per_cycle;
+        if cycle.is_multiple_of(4) {
+            outlines.push(sim.trajectory.row(sim.trajectory.len() - 1)[1..].to_vec());
+        }
+        if let Some((at, _, _)) = &halted {
+            // Errors are not tracking once halted; a cycle at rest, then the end.
+            samples.pop();
+            if t - at >= pilot.period() - 1e-9 {
+                break;
+            }
+            continue;
+        }
         let m = mocap.latest(t).ok_or_else(|| {
             StudyError::Invalid(format!(
                 "no pose has arrived by t = {t:.2} s (latency {} s): lower --mocap-latency",
                 job.mocap.latency
             ))
         })?;
-        // The measurement carried to now by the stride the gait is predicted to make.
-        let age = (t - m.t) / period;
-        let ahead = plan.predicted.in_ground(m.pose.theta);
-        let estimate = Pose2 {
-            x: m.pose.x + age * ahead[0],
-            y: m.pose.y + age * ahead[1],
-            theta: m.pose.theta + age * plan.predicted.dtheta,
-        };
-        // A whole cycle of one gait (no change window in it) teaches the controller.
-        if let Some(before) = measured_at_boundary {
-            if t - period >= steady_from - 1e-9 {
-                controller.learn(plan.index, Stride::between(&before, &estimate));
-            }
-        }
-        measured_at_boundary = Some(estimate);
-        let order = follower.order(&estimate, reach, max_turn);
-        samples.push(now);
-        headings_wanted.push(follower.heading_at(order.progress));
+        let decision = pilot.cycle(t, &m, !sim.done());
+        headings_wanted.push(pilot.follower().heading_at(decision.order.progress));
         cross.push(job.path.distance([now.x, now.y]));
-        let cycle = sim.steps_done() / per_cycle;
-        if cycle.is_multiple_of(4) {
-            outlines.push(sim.trajectory.row(sim.trajectory.len() - 1)[1..].to_vec());
-        }
-        // No plan for a cycle that will not run.
-        let last = order.done || sim.done();
-        let wanted = Stride::from_ground(order.displacement, order.turn, estimate.theta);
-        let next = if last {
-            Plan { wanted, ..plan }
-        } else {
-            controller.plan(wanted, Some(plan.index))
-        };
-        let record = row(
-            cycle,
-            t,
-            &now,
-            &estimate,
-            &order,
-            &next,
-            &controller,
-            cross[cross.len() - 1],
-        );
+        let record = row(cycle, t, &now, &decision, &pilot, cross[cross.len() - 1]);
         written = written.and_then(|_| write_row(&mut cycles_csv, &record));
-        if order.done {
-            reached = true;
-        }
-        if last || written.is_err() {
-            break;
-        }
-        saturated += usize::from(next.saturated);
-        if next.index != plan.index {
-            let gait = controller.gait(next.index).clone();
-            if gait.active != controller.gait(plan.index).active {
-                switches += 1;
-            }
-            let window = job.blend * period;
+        reached = decision.order.done;
+        if let Some(change) = decision.change {
             let sequence = sim.schedule_mut().as_sequence_mut().ok_or_else(|| {
                 StudyError::Invalid("the run's schedule takes no gait changes".into())
             })?;
-            sequence.change_to(gait, t, window)?;
-            steady_from = t + window;
-            changes += 1;
+            sequence.change_to(change.gait, t, change.window)?;
         }
-        plan = next;
     }
     progress.finish();
     written?;
     csv.write_new(&sim.trajectory)?;
     csv.flush()?;
     let end = *samples.last().unwrap_or(&start);
+    let end_pose = truth(&sim);
+    let (changes, switches, saturated) = pilot.counts();
+    let follower = pilot.follower();
+    let controller = pilot.controller();
     let goal = job.path.end();
     let heading_errors: Vec<f64> = samples
         .iter()
@@ -548,7 +489,7 @@ fn run(
         .sum();
     let cycles = sim.steps_done() / per_cycle;
     let time_s = sim.time();
-    let timed = cycles as f64 * period;
+    let timed = samples.len() as f64 * pilot.period();
     let path_samples: Vec<Pose2> = std::iter::once(start)
         .chain(samples.iter().copied())
         .collect();
@@ -569,6 +510,10 @@ fn run(
     let summary = FollowSummary {
         reached,
         interrupted,
+        halt_drift_mm: halted
+            .as_ref()
+            .map(|h| mm((end_pose.x - h.2.x).hypot(end_pose.y - h.2.y))),
+        halted: halted.map(|h| h.1),
         final_error_mm: mm((end.x - goal[0]).hypot(end.y - goal[1])),
         final_heading_error_deg: follower
             .heading_at(job.path.length())

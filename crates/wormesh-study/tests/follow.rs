@@ -21,8 +21,8 @@ fn flat() -> Terrain {
     TerrainSpec::default().build().unwrap()
 }
 
-fn run(name: &str, path: Path, heading: HeadingMode, engine: EngineConfig) -> Followed {
-    let job = Follow {
+fn job(name: &str, path: Path, heading: HeadingMode, engine: EngineConfig) -> Follow {
+    Follow {
         formation: Formation::imc(),
         terrain: flat(),
         engine,
@@ -31,16 +31,94 @@ fn run(name: &str, path: Path, heading: HeadingMode, engine: EngineConfig) -> Fo
         path,
         heading,
         mocap: MocapConfig::default(),
+        pose_timeout: 1.0,
         max_cycles: 400,
         blend: 0.1,
         command: "follow".into(),
         out: out(name),
         force: true,
         provenance: Provenance::new(vec!["test".into()]),
-    };
-    let done = follow(&job, &Silent, &Cancel::new()).unwrap();
-    let _ = std::fs::remove_dir_all(out(name));
+    }
+}
+
+fn run_job(job: &Follow) -> Followed {
+    let done = follow(job, &Silent, &Cancel::new()).unwrap();
+    let _ = std::fs::remove_dir_all(&job.out);
     done
+}
+
+fn run(name: &str, path: Path, heading: HeadingMode, engine: EngineConfig) -> Followed {
+    run_job(&job(name, path, heading, engine))
+}
+
+/// A goal 300 mm along +X with the pose feedback silent from 6 s on: the safe state
+/// after the 1 s timeout, then a cycle at rest. The summary, and how far the COM moved
+/// in the last second, mm.
+fn silent_feedback(
+    name: &str,
+    engine: EngineConfig,
+) -> (wormesh_study::follow::FollowSummary, f64) {
+    let mut j = job(
+        name,
+        Path::to_goal([0.3, 0.0], None).unwrap(),
+        HeadingMode::Free,
+        engine,
+    );
+    j.mocap.dropout = Some(6.0);
+    let done = follow(&j, &Silent, &Cancel::new()).unwrap();
+    let text = std::fs::read_to_string(j.out.join("trajectory.csv")).unwrap();
+    let com = |line: &str| -> [f64; 3] {
+        let v: Vec<f64> = line
+            .split(',')
+            .take(4)
+            .map(|x| x.parse().unwrap())
+            .collect();
+        [v[0], v[2], v[3]]
+    };
+    let rows: Vec<[f64; 3]> = text.lines().skip(1).map(com).collect();
+    let end = rows[rows.len() - 1];
+    let second_before = rows.iter().find(|r| r[0] >= end[0] - 1.0).unwrap();
+    let _ = std::fs::remove_dir_all(&j.out);
+    (
+        done.summary,
+        (end[1] - second_before[1]).hypot(end[2] - second_before[2]),
+    )
+}
+
+#[test]
+fn silent_pose_feedback_brings_the_mesh_to_its_safe_state_on_the_shape_engine() {
+    let (s, last_second) = silent_feedback("silent-shape", EngineConfig::default());
+    let why = s.halted.as_deref().expect("halted");
+    assert!(
+        why.contains("safe state") && why.contains("--pose-timeout"),
+        "{why}"
+    );
+    assert!(!s.reached);
+    // The last pose taken at 5.9 s arrives at 5.95 s; halted 1 s later, then the first
+    // cycle boundary a whole cycle after that (12 s).
+    assert!(why.contains("t = 6.9"), "{why}");
+    assert!((s.time_s - 12.0).abs() < 0.01, "{}", s.time_s);
+    // Quasi-static: with the joints held nothing moves.
+    assert!(s.halt_drift_mm.unwrap() < 1e-6, "{:?}", s.halt_drift_mm);
+    assert!(last_second < 1e-6);
+    assert!(
+        s.mean_speed_mm_s > 1.0,
+        "it moved before: {}",
+        s.mean_speed_mm_s
+    );
+}
+
+#[test]
+fn silent_pose_feedback_halts_the_firmware_nodes() {
+    let (s, last_second) = silent_feedback(
+        "silent-firmware",
+        EngineConfig::rapier(wormesh_sim::engine::rapier::Drive::Firmware),
+    );
+    assert!(s.halted.is_some(), "{s:?}");
+    // The nodes brake their motors: the joints give under the load and the mesh settles
+    // (its COM shifts as it sags), then rests; it was walking at over 10 mm/s.
+    assert!(s.mean_speed_mm_s > 10.0, "{}", s.mean_speed_mm_s);
+    assert!(last_second < 0.5, "{last_second} mm in the last second");
 }
 
 #[test]

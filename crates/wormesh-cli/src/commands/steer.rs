@@ -68,6 +68,16 @@ pub struct SteerArgs {
     /// Seed of the pose feedback's noise.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Pose feedback: the source goes silent from this instant on, s (to try the safe
+    /// state) [default: never].
+    #[arg(long, allow_negative_numbers = true)]
+    pub mocap_dropout: Option<f64>,
+    /// Longest silence of the pose feedback, s, after which the mesh is brought to its
+    /// safe state (waves stopped, joints held; on the firmware drive the nodes brake) and
+    /// the run ends with an error (0.05..=60, more than the latency plus a sample
+    /// interval).
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    pub pose_timeout: f64,
     /// Most gait cycles before giving up (1..=100000, and at most 1e7 time steps).
     #[arg(long, default_value_t = 400)]
     pub max_cycles: usize,
@@ -172,7 +182,8 @@ pub struct TableArgs {
 }
 
 /// The velocity table `--controller` names, for `formation`.
-fn controller_table(name: &str, formation: &Formation) -> Result<VelocityTable> {
+/// The velocity table of `--controller`.
+pub fn controller_table(name: &str, formation: &Formation) -> Result<VelocityTable> {
     let (kind, file) = match name.split_once(':') {
         Some((k, f)) => (k, Some(f)),
         None => (name, None),
@@ -236,7 +247,9 @@ fn job(
             position_noise: s.mocap_noise_mm * 1e-3,
             heading_noise: s.mocap_noise_deg.to_radians(),
             seed: s.seed,
+            dropout: s.mocap_dropout,
         },
+        pose_timeout: s.pose_timeout,
         max_cycles: s.max_cycles,
         blend: s.blend,
         command: command.to_string(),
@@ -310,33 +323,69 @@ fn report(job: &Follow, s: &SteerArgs) -> Result<()> {
         ))
         .into());
     }
+    if let Some(why) = &r.halted {
+        bail!(
+            "{why}; it moved {:.1} mm after; results so far kept in {}",
+            r.halt_drift_mm.unwrap_or(0.0),
+            job.out.display()
+        );
+    }
     Ok(())
 }
 
-/// Runs `wormesh follow`.
-pub fn run_follow(args: &FollowArgs) -> Result<()> {
-    let path = match Path::preset(&args.path) {
+/// The path of `--path`: a preset or a TOML file of waypoints.
+pub fn load_path(arg: &str) -> Result<Path> {
+    Ok(match Path::preset(arg) {
         Ok(preset) => preset,
-        Err(_) if std::path::Path::new(&args.path).is_file() => {
-            let text = std::fs::read_to_string(&args.path)
-                .with_context(|| format!("reading path file {}", args.path))?;
-            Path::from_toml(&args.path, &text)?
+        Err(_) if std::path::Path::new(arg).is_file() => {
+            let text =
+                std::fs::read_to_string(arg).with_context(|| format!("reading path file {arg}"))?;
+            Path::from_toml(arg, &text)?
         }
         Err(not_preset) => bail!("{not_preset} (no file of that name either)"),
-    };
-    let heading = match args.heading {
+    })
+}
+
+/// What the heading does along `path` (named `name`) for `--heading`.
+pub fn heading_mode(arg: Option<HeadingArg>, path: &Path, name: &str) -> Result<HeadingMode> {
+    Ok(match arg {
         Some(HeadingArg::Hold) => HeadingMode::Hold,
         Some(HeadingArg::Tangent) => HeadingMode::Tangent,
         Some(HeadingArg::Free) => HeadingMode::Free,
         Some(HeadingArg::Waypoints) if path.headings.is_none() => bail!(
-            "`--heading waypoints`: path `{}` gives no headings (add `heading_deg` to every \
-             waypoint, or choose hold, tangent or free)",
-            args.path
+            "`--heading waypoints`: path `{name}` gives no headings (add `heading_deg` to every \
+             waypoint, or choose hold, tangent or free)"
         ),
         Some(HeadingArg::Waypoints) => HeadingMode::Waypoints,
         None if path.headings.is_some() => HeadingMode::Waypoints,
         None => HeadingMode::Hold,
+    })
+}
+
+/// The straight path to the goal (`X_MM`, `Y_MM`, optional heading in deg), checked.
+pub fn goal_path(x_mm: f64, y_mm: f64, heading_deg: Option<f64>) -> Result<(Path, HeadingMode)> {
+    let far = wormesh_control::path::MAX_EXTENT * 1e3;
+    for (field, v) in [("X_MM", x_mm), ("Y_MM", y_mm)] {
+        if !(v.is_finite() && v.abs() <= far) {
+            bail!("`{field}` = {v:e} mm is out of range: allowed [-{far:e}, {far:e}] mm");
+        }
+    }
+    if let Some(h) = heading_deg.filter(|h| !(h.is_finite() && h.abs() <= 360.0)) {
+        bail!("`--heading` = {h:e} deg is out of range: allowed [-360, 360] deg");
+    }
+    let path = Path::to_goal([x_mm * 1e-3, y_mm * 1e-3], heading_deg.map(f64::to_radians))?;
+    let heading = if heading_deg.is_some() {
+        HeadingMode::Waypoints
+    } else {
+        HeadingMode::Free
     };
+    Ok((path, heading))
+}
+
+/// Runs `wormesh follow`.
+pub fn run_follow(args: &FollowArgs) -> Result<()> {
+    let path = load_path(&args.path)?;
+    let heading = heading_mode(args.heading, &path, &args.path)?;
     let label = stem(&args.path).to_string();
     let job = job("follow", path, heading, &label, &args.steer)?;
     report(&job, &args.steer)
@@ -344,25 +393,7 @@ pub fn run_follow(args: &FollowArgs) -> Result<()> {
 
 /// Runs `wormesh goto`.
 pub fn run_goto(args: &GotoArgs) -> Result<()> {
-    let far = wormesh_control::path::MAX_EXTENT * 1e3;
-    for (field, v) in [("X_MM", args.x_mm), ("Y_MM", args.y_mm)] {
-        if !(v.is_finite() && v.abs() <= far) {
-            bail!("`{field}` = {v:e} mm is out of range: allowed [-{far:e}, {far:e}] mm");
-        }
-    }
-    if let Some(h) = args
-        .heading
-        .filter(|h| !(h.is_finite() && h.abs() <= 360.0))
-    {
-        bail!("`--heading` = {h:e} deg is out of range: allowed [-360, 360] deg");
-    }
-    let goal = [args.x_mm * 1e-3, args.y_mm * 1e-3];
-    let path = Path::to_goal(goal, args.heading.map(f64::to_radians))?;
-    let heading = if args.heading.is_some() {
-        HeadingMode::Waypoints
-    } else {
-        HeadingMode::Free
-    };
+    let (path, heading) = goal_path(args.x_mm, args.y_mm, args.heading)?;
     let label = format!("{}_{}", args.x_mm, args.y_mm);
     let job = job("goto", path, heading, &label, &args.steer)?;
     report(&job, &args.steer)

@@ -8,9 +8,8 @@ use super::motor::{DcMotor, MotorParams};
 use std::collections::VecDeque;
 use wormesh_core::{Formation, Gait};
 use wormesh_firmware::can::{CanFrame, Message};
-use wormesh_firmware::wave::wrap;
 use wormesh_firmware::{Node, NodeConfig};
-use wormesh_robot::RobotError;
+use wormesh_robot::{Master, RobotError};
 
 /// Bus and clock settings.
 #[derive(Debug, Clone, PartialEq)]
@@ -54,15 +53,8 @@ pub struct MeshBus {
     /// [node][slot][motor]; zero unless a body model sets it.
     pub loads: Vec<[[f64; 2]; 2]>,
     queue: VecDeque<(f64, CanFrame)>,
-    time: f64,
-    master_phase: f64,
-    w: f64,
-    seq: u16,
-    next_beacon: f64,
-    next_gait: f64,
-    gait: Vec<Message>,
-    /// The version of the gait in `gait`.
-    version: u8,
+    /// The host's side: the gait, its changes and the beacons, on the master's clock.
+    master: Master,
     rng: u64,
     /// Frames sent by the master.
     pub sent: u64,
@@ -98,30 +90,21 @@ impl MeshBus {
         }
         let motors = vec![[[DcMotor::new(motor); 2]; 2]; nodes.len()];
         let loads = vec![[[0.0; 2]; 2]; nodes.len()];
-        let mut bus = Self {
+        // The gait (version 1) then the start; the master repeats both every second, so
+        // a node that lost a frame catches up (a running node ignores the repeats).
+        let master = Master::new(formation, gait, config.beacon_period)?;
+        Ok(Self {
             rng: config.seed.max(1),
             config,
             nodes,
             motors,
             loads,
             queue: VecDeque::new(),
-            time: 0.0,
-            master_phase: 0.0,
-            w: gait.w,
-            seq: 0,
-            next_beacon: 0.0,
-            next_gait: 0.0,
-            gait: Vec::new(),
-            version: 1,
+            master,
             sent: 0,
             lost: 0,
             silent: false,
-        };
-        // The gait (version 1) then the start; the master repeats both every second, so
-        // a node that lost a frame catches up (a running node ignores the repeats).
-        bus.gait = wormesh_robot::gait_messages(formation, gait, 1)?;
-        bus.gait.push(Message::Start { version: 1 });
-        Ok(bus)
+        })
     }
 
     /// Changes the mesh to `gait` from now on: its frames under the next version and a
@@ -136,32 +119,24 @@ impl MeshBus {
         blend: f64,
         through_flat: bool,
     ) -> Result<(), RobotError> {
-        let blend_ms = (blend * 1e3).round();
-        if !(0.0..=f64::from(u16::MAX)).contains(&blend_ms) {
-            return Err(RobotError::OutOfRange {
-                field: "blend".into(),
-                value: format!("{blend} s"),
-                allowed: "0 to 65.535 s in 1 ms steps".into(),
-            });
-        }
-        // Versions 1..=255 in turn (0 is never used).
-        let version = self.version % 255 + 1;
-        let mut frames = wormesh_robot::gait_messages(formation, gait, version)?;
-        frames.push(Message::Change {
-            version,
-            blend_ms: blend_ms as u16,
-            through_flat,
-        });
-        self.gait = frames;
-        self.version = version;
-        self.w = gait.w;
-        self.next_gait = self.time;
-        Ok(())
+        self.master.change_to(formation, gait, blend, through_flat)
+    }
+
+    /// Brings the mesh to its safe state: the master sends the halt (waves stopped,
+    /// motors braked) instead of the gait from the next tick.
+    pub fn halt(&mut self) {
+        self.master.halt();
+    }
+
+    /// Whether the mesh was halted.
+    pub fn halted(&self) -> bool {
+        self.master.halted()
     }
 
     fn send(&mut self, m: Message) {
         if let Ok(f) = m.encode() {
-            self.queue.push_back((self.time + self.config.latency, f));
+            self.queue
+                .push_back((self.master.time() + self.config.latency, f));
             self.sent += 1;
         }
     }
@@ -188,31 +163,27 @@ impl MeshBus {
 
     /// True time, s.
     pub fn time(&self) -> f64 {
-        self.time
+        self.master.time()
     }
 
     /// The master's wave phase, rad.
     pub fn master_phase(&self) -> f64 {
-        self.master_phase
+        self.master.phase()
     }
 
     /// Advances one firmware tick.
     pub fn step(&mut self) {
         let dt = self.config.tick;
-        if !self.silent && self.time >= self.next_gait {
-            for m in self.gait.clone() {
+        if !self.silent {
+            let mut due = Vec::new();
+            self.master.due(&mut due);
+            for m in due {
                 self.send(m);
             }
-            self.next_gait += 1.0;
-        }
-        if !self.silent && self.time >= self.next_beacon {
-            self.send(Message::beacon(self.seq, self.master_phase as f32));
-            self.seq = self.seq.wrapping_add(1);
-            self.next_beacon += self.config.beacon_period;
         }
         // Deliver what is due, each node losing frames on its own.
         while let Some(&(due, frame)) = self.queue.front() {
-            if due > self.time {
+            if due > self.master.time() {
                 break;
             }
             self.queue.pop_front();
@@ -241,8 +212,7 @@ impl MeshBus {
                 }
             }
         }
-        self.time += dt;
-        self.master_phase = wrap((self.master_phase + self.w * dt) as f32) as f64;
+        self.master.advance(dt);
     }
 }
 

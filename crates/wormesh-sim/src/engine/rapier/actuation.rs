@@ -124,6 +124,14 @@ impl Firmware {
         Ok(())
     }
 
+    /// Halts the nodes (the safe state: waves stopped, motors braked); repeated calls
+    /// change nothing.
+    pub fn halt(&mut self) {
+        if !self.bus.halted() {
+            self.bus.halt();
+        }
+    }
+
     /// Drives the motors of the JMs `gait` makes active (the others are held by the mesh).
     pub fn drive_active_of(&mut self, gait: &Gait) {
         self.slots = (0..self.slots.len())

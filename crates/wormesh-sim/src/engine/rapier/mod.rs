@@ -384,7 +384,10 @@ impl Engine for Rapier<'_> {
         stats: &mut ContactStats,
     ) -> Result<(), SimError> {
         let segment = schedule.segment(t);
-        if let Some(fw) = &mut self.firmware {
+        if let Some(fw) = self.firmware.as_mut().filter(|_| schedule.halted(t)) {
+            // The safe state: the master halts the nodes (waves stopped, motors braked).
+            fw.halt();
+        } else if let Some(fw) = &mut self.firmware {
             // A change of the schedule goes to the nodes as a change frame, blended over
             // what is left of its window.
             let (lead, blend, flat) = match segment {

@@ -631,8 +631,29 @@ impl<'a> BodyModels<'a> {
         &self.windows[at]
     }
 
-    /// Evaluates `what` of the body at time `t` s of `schedule` into `out`.
+    /// Evaluates `what` of the body at time `t` s of `schedule` into `out` (from a halt
+    /// on, the shape at the halt, at rest).
     pub fn eval(&mut self, schedule: &dyn GaitSchedule, t: f64, what: Part, out: &mut BodySample) {
+        if let Some(h) = schedule.halt().filter(|&h| t >= h) {
+            self.eval_moving(schedule, h, what, out);
+            out.point_rates
+                .iter_mut()
+                .for_each(|r| *r = Vector3::zeros());
+            out.internal_momentum = Vector3::zeros();
+            out.inertia_rate = Matrix3::zeros();
+            out.internal_momentum_rate = Vector3::zeros();
+            return;
+        }
+        self.eval_moving(schedule, t, what, out);
+    }
+
+    fn eval_moving(
+        &mut self,
+        schedule: &dyn GaitSchedule,
+        t: f64,
+        what: Part,
+        out: &mut BodySample,
+    ) {
         match schedule.segment(t) {
             Segment::Steady { gait, phase } => {
                 let model = self.gait(gait);
