@@ -1,6 +1,7 @@
 //! Parameter sweeps: a grid of gaits through one source, in parallel, one CSV row per
 //! gait, and a Fig. 9f-style map (direction of motion as arrows, speed as colour). A
-//! rerun into the same folder keeps the finished rows and runs the rest.
+//! rerun into the same folder keeps the finished rows and runs the rest. A sweep can be
+//! split into shards run apart (a cluster's job array) and merged ([`crate::shard`]).
 //!
 //! ```
 //! use wormesh_study::progress::{Cancel, Silent};
@@ -17,6 +18,7 @@
 //!     cycles: 2.0,
 //!     out: out.clone(),
 //!     force: false,
+//!     shard: None,
 //!     provenance: wormesh_export::summary::Provenance::new(vec!["doc".into()]),
 //! };
 //! let done = sweep(&job, &Silent, &Cancel::new()).unwrap();
@@ -30,6 +32,7 @@ use crate::error::{Context, StudyError};
 use crate::inputs;
 use crate::outputs::{Rerun, RunFolder, Status};
 use crate::progress::{Cancel, Progress};
+use crate::shard::Shard;
 use crate::source::{run, Source};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
@@ -100,11 +103,18 @@ pub fn parse_param(s: &str) -> Result<Param, StudyError> {
             }
         })
         .collect();
-    Ok(Param {
-        name: name.trim().to_string(),
-        text: values.iter().map(|v| format!("{v:.12}")).collect(),
-        values,
-    })
+    Ok(Param::of(name.trim(), values))
+}
+
+impl Param {
+    /// The parameter `name` over `values` (their text is the CSV's).
+    pub fn of(name: &str, values: Vec<f64>) -> Self {
+        Self {
+            name: name.to_string(),
+            text: values.iter().map(|v| format!("{v:.12}")).collect(),
+            values,
+        }
+    }
 }
 
 /// A sweep to run.
@@ -126,6 +136,8 @@ pub struct Sweep {
     pub out: PathBuf,
     /// Replace a folder that holds another sweep (or another command's results).
     pub force: bool,
+    /// Run only this shard's rows, into its own folder inside `out` (None: every row).
+    pub shard: Option<Shard>,
     /// What asked for it.
     pub provenance: Provenance,
 }
@@ -198,9 +210,11 @@ impl Sweep {
             })
     }
 
-    /// What the sweep will cost (rough: the engines' typical speed on the 3x3 mesh).
+    /// What the sweep (or its shard) will cost (rough: the engines' typical speed on the
+    /// 3x3 mesh).
     pub fn estimate(&self, period: f64) -> Result<Estimate, StudyError> {
-        let gaits = self.check()?;
+        let grid = self.check()?;
+        let gaits = self.shard.map_or(grid, |s| s.len(grid));
         let simulated_s = gaits as f64 * self.cycles * period;
         // Whole-run real-time factors on one thread (docs/PERFORMANCE.md).
         let speed = match self.source.name() {
@@ -240,7 +254,7 @@ pub struct SweepResult {
     pub header: Vec<String>,
     /// The rows by grid index.
     pub rows: BTreeMap<usize, Vec<String>>,
-    /// Gaits on the grid.
+    /// Gaits this run owns: the grid's, or the shard's share.
     pub total: usize,
     /// Rows kept from an earlier run.
     pub done_before: usize,
@@ -250,7 +264,8 @@ pub struct SweepResult {
     pub interrupted: bool,
     /// The CSV file.
     pub csv: PathBuf,
-    /// The map's file stem (`.png`, `.svg`), None when nothing was drawn.
+    /// The map's file stem (`.png`, `.svg`), None when nothing was drawn (or a shard,
+    /// whose rows the merge draws).
     pub plot: Option<PathBuf>,
     /// The line of a torn last row of an earlier run that was dropped, if any.
     pub repaired: Option<usize>,
@@ -300,12 +315,92 @@ fn point_job(
 }
 
 /// Sweep rows by grid index.
-type Rows = BTreeMap<usize, Vec<String>>;
+pub(crate) type Rows = BTreeMap<usize, Vec<String>>;
+
+/// The grid point (a value's index per parameter) of the row-major grid index `index`.
+pub(crate) fn point(params: &[Param], mut index: usize) -> Vec<usize> {
+    let mut idx = vec![0; params.len()];
+    for (k, p) in params.iter().enumerate().rev() {
+        idx[k] = index % p.values.len();
+        index /= p.values.len();
+    }
+    idx
+}
+
+/// The header of sweep.csv over `params`.
+pub(crate) fn header(params: &[Param]) -> Vec<String> {
+    let mut header: Vec<String> = vec!["index".into()];
+    header.extend(params.iter().map(|p| p.name.clone()));
+    header.extend(COLUMNS.iter().map(|c| c.to_string()));
+    header
+}
+
+/// Whether `row` holds the grid values of grid index `i` (of `total` gaits).
+pub(crate) fn on_grid(params: &[Param], total: usize, i: usize, row: &[String]) -> bool {
+    i < total
+        && params
+            .iter()
+            .zip(&point(params, i))
+            .enumerate()
+            .all(|(k, (p, &j))| row.get(k + 1) == Some(&p.text[j]))
+}
+
+/// Writes `rows` in grid order below `header` to `csv_path`, replacing it.
+pub(crate) fn write_rows(
+    csv_path: &Path,
+    header: &[String],
+    rows: &Rows,
+) -> Result<(), StudyError> {
+    let csv_error = |e: csv::Error| StudyError::Invalid(format!("{}: {e}", csv_path.display()));
+    wormesh_export::create_parent(csv_path)?;
+    let mut w = csv::Writer::from_path(csv_path).map_err(csv_error)?;
+    w.write_record(header).map_err(csv_error)?;
+    for row in rows.values() {
+        w.write_record(row).map_err(csv_error)?;
+    }
+    w.flush()
+        .map_err(|e| StudyError::Invalid(format!("{}: {e}", csv_path.display())))
+}
+
+/// The number of `rows` whose run failed.
+pub(crate) fn failed(rows: &Rows) -> usize {
+    rows.values()
+        .filter(|r| r.last().is_none_or(|s| s != "ok"))
+        .count()
+}
+
+/// The base gait's name in the map's title.
+fn gait_name(base: &GaitSpec) -> String {
+    base.name.clone().unwrap_or_else(|| "gait".into())
+}
+
+/// Draws the map of `result` (a sweep over `params` of the gait named `gait` through the
+/// source labelled `source`) into `folder`, when it has rows.
+pub(crate) fn draw(
+    folder: &mut RunFolder,
+    params: &[Param],
+    gait: &str,
+    source: &str,
+    result: &mut SweepResult,
+) -> Result<(), StudyError> {
+    if result.rows.is_empty() {
+        return Ok(());
+    }
+    let stem = folder.dir().join("map");
+    let [png, svg] = plot::write(&stem, &map(params, gait, source, result))?;
+    folder.wrote(&png)?;
+    folder.wrote(&svg)?;
+    result.plot = Some(stem);
+    Ok(())
+}
 
 /// The rows of an earlier run in `csv_path` with this `header`: a torn last row (cut by
 /// a kill) is dropped and its line returned; any other damage is an error naming the
 /// line.
-fn read_rows(csv_path: &Path, header: &[String]) -> Result<(Rows, Option<usize>), StudyError> {
+pub(crate) fn read_rows(
+    csv_path: &Path,
+    header: &[String],
+) -> Result<(Rows, Option<usize>), StudyError> {
     let damaged = |line: usize, what: String| {
         StudyError::Invalid(format!(
             "{} line {line}: {what}; delete the file or rerun with --force to start the sweep anew",
@@ -383,7 +478,8 @@ fn settings(job: &Sweep, base: &GaitSpec) -> serde_json::Value {
 
 /// Runs `job`, keeping the finished rows of an earlier run of the same sweep in its
 /// folder (its `run.json` names the settings; a folder of another sweep is refused unless
-/// `job.force`); Ctrl-C (`cancel`) keeps the rows finished so far.
+/// `job.force`); Ctrl-C (`cancel`) keeps the rows finished so far. A shard runs only its
+/// rows, into `out/shard-K-of-N/` (sweep.csv and run.json; the merge draws the map).
 pub fn sweep(
     job: &Sweep,
     progress: &dyn Progress,
@@ -405,14 +501,8 @@ pub fn sweep(
                 StudyError::Invalid(format!("`--fixed friction={f}` is not a number"))
             })?);
     }
-    let point = |mut index: usize| -> Vec<usize> {
-        let mut idx = vec![0; params.len()];
-        for (k, p) in params.iter().enumerate().rev() {
-            idx[k] = index % p.values.len();
-            index /= p.values.len();
-        }
-        idx
-    };
+    let point = |index: usize| point(params, index);
+    let owned = |n: usize| job.shard.is_none_or(|s| s.owns(n));
     // The engine's settings and every gait of the grid must be valid before anything runs.
     if let Some(engine) = job.source.engine() {
         engine.check(&job.formation)?;
@@ -420,18 +510,24 @@ pub fn sweep(
     for n in 0..total {
         point_job(job, &base, friction, &point(n))?;
     }
+    let mut record = settings(job, &base);
+    let out = match job.shard {
+        Some(s) => {
+            s.mark(&mut record, params, &gait_name(&base), job.source.label());
+            job.out.join(s.folder())
+        }
+        None => job.out.clone(),
+    };
     let mut folder = RunFolder::claim(
-        &job.out,
+        &out,
         "sweep",
-        settings(job, &base),
+        record,
         job.provenance.clone(),
         Rerun::Resume,
         job.force,
     )?;
-    let csv_path = job.out.join("sweep.csv");
-    let mut header: Vec<String> = vec!["index".into()];
-    header.extend(params.iter().map(|p| p.name.clone()));
-    header.extend(COLUMNS.iter().map(|c| c.to_string()));
+    let csv_path = out.join("sweep.csv");
+    let header = header(params);
     // Rows of an earlier run of the same sweep are kept and skipped.
     let mut done: BTreeMap<usize, Vec<String>> = BTreeMap::new();
     let mut repaired = None;
@@ -446,32 +542,23 @@ pub fn sweep(
             let (rows, torn) = read_rows(&csv_path, &header)?;
             repaired = torn;
             for (i, row) in rows {
-                let same = i < total
-                    && params
-                        .iter()
-                        .zip(&point(i))
-                        .enumerate()
-                        .all(|(k, (p, &j))| row.get(k + 1) == Some(&p.text[j]));
-                if same && row.last().is_some_and(|s| s == "ok") {
+                if owned(i)
+                    && on_grid(params, total, i, &row)
+                    && row.last().is_some_and(|s| s == "ok")
+                {
                     done.insert(i, row);
                 }
             }
         }
     }
     let done_before = done.len();
-    let todo: Vec<usize> = (0..total).filter(|n| !done.contains_key(n)).collect();
+    let todo: Vec<usize> = (0..total)
+        .filter(|&n| owned(n) && !done.contains_key(&n))
+        .collect();
+    let mine = done_before + todo.len();
     let csv_error = |e: csv::Error| StudyError::Invalid(format!("{}: {e}", csv_path.display()));
     let io_error = |e: std::io::Error| StudyError::Invalid(format!("{}: {e}", csv_path.display()));
-    let write_all = |rows: &BTreeMap<usize, Vec<String>>| -> Result<(), StudyError> {
-        wormesh_export::create_parent(&csv_path)?;
-        let mut w = csv::Writer::from_path(&csv_path).map_err(csv_error)?;
-        w.write_record(&header).map_err(csv_error)?;
-        for row in rows.values() {
-            w.write_record(row).map_err(csv_error)?;
-        }
-        w.flush().map_err(io_error)
-    };
-    write_all(&done)?;
+    write_rows(&csv_path, &header, &done)?;
     folder.wrote(&csv_path)?;
     let writer = Mutex::new(csv::Writer::from_writer(
         std::fs::OpenOptions::new()
@@ -548,16 +635,13 @@ pub fn sweep(
         .into_inner()
         .map_err(|_| StudyError::Invalid("rows poisoned".into()))?;
     // Rewrite in grid order so that the file does not depend on the threads' timing.
-    write_all(&rows)?;
-    let interrupted = cancel.is_cancelled() && rows.len() < total;
-    let failed = rows
-        .values()
-        .filter(|r| r.last().is_none_or(|s| s != "ok"))
-        .count();
+    write_rows(&csv_path, &header, &rows)?;
+    let interrupted = cancel.is_cancelled() && rows.len() < mine;
+    let failed = failed(&rows);
     let mut result = SweepResult {
         header,
         rows,
-        total,
+        total: mine,
         done_before,
         failed,
         interrupted,
@@ -565,17 +649,19 @@ pub fn sweep(
         plot: None,
         repaired,
     };
-    if !result.rows.is_empty() {
-        let stem = job.out.join("map");
-        let [png, svg] = plot::write(&stem, &map(job, &base, &result, &point))?;
-        folder.wrote(&png)?;
-        folder.wrote(&svg)?;
-        result.plot = Some(stem);
+    if job.shard.is_none() {
+        draw(
+            &mut folder,
+            params,
+            &gait_name(&base),
+            job.source.label(),
+            &mut result,
+        )?;
     }
     if interrupted {
         folder.end(
             Status::Interrupted,
-            Some(format!("{} of {total} rows", result.rows.len())),
+            Some(format!("{} of {mine} rows", result.rows.len())),
         )?;
     } else {
         folder.end(Status::Finished, None)?;
@@ -584,9 +670,8 @@ pub fn sweep(
 }
 
 /// The map of a two-parameter sweep (arrows), or the velocities along a one-parameter one.
-fn map(job: &Sweep, base: &GaitSpec, r: &SweepResult, point: &dyn Fn(usize) -> Vec<usize>) -> Plot {
-    let params = &job.params;
-    let name = base.name.clone().unwrap_or_else(|| "gait".into());
+fn map(params: &[Param], name: &str, source: &str, r: &SweepResult) -> Plot {
+    let point = |n: usize| point(params, n);
     if params.len() >= 2 {
         let arrows = r
             .rows
@@ -614,10 +699,7 @@ fn map(job: &Sweep, base: &GaitSpec, r: &SweepResult, point: &dyn Fn(usize) -> V
             })
             .collect();
         Plot::Map(ArrowMap {
-            title: format!(
-                "{name} sweep, {}: direction (gait frame) and speed",
-                job.source.label()
-            ),
+            title: format!("{name} sweep, {source}: direction (gait frame) and speed"),
             x_label: axis_label(&params[0].name),
             y_label: axis_label(&params[1].name),
             value_label: "speed (mm/s)".into(),
@@ -637,7 +719,7 @@ fn map(job: &Sweep, base: &GaitSpec, r: &SweepResult, point: &dyn Fn(usize) -> V
             })
             .collect();
         Plot::Lines(LinePlot {
-            title: format!("{name} sweep ({})", job.source.label()),
+            title: format!("{name} sweep ({source})"),
             x_label: axis_label(&params[0].name),
             y_label: "velocity (mm/s)".into(),
             series,

@@ -1,5 +1,6 @@
 //! `wormesh sweep`: a grid of gaits through one engine, in parallel, one CSV row per gait,
-//! and a Fig. 9f-style map (direction of motion as arrows, speed as colour).
+//! and a Fig. 9f-style map (direction of motion as arrows, speed as colour); `--shard K/N`
+//! runs one shard of it, `wormesh sweep merge DIR` merges the shards (docs/cluster.md).
 
 use crate::args::EngineArgs;
 use crate::progress::{cancel, Bar};
@@ -7,12 +8,17 @@ use crate::say::say;
 use anyhow::Result;
 use std::path::PathBuf;
 use wormesh_export::summary::Provenance;
+use wormesh_study::shard::{merge, Merge, Shard};
 use wormesh_study::sweep::{parse_param, sweep, Sweep};
 use wormesh_study::StudyError;
 
 /// Options of `wormesh sweep`.
 #[derive(Debug, clap::Args)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
 pub struct Args {
+    // `wormesh sweep merge DIR`; without it, the sweep.
+    #[command(subcommand)]
+    pub command: Option<SweepCommand>,
     /// A swept parameter: NAME=FROM..TO:STEPS (e.g. beta=0..2pi:37, A_h=0..pi/30:16).
     /// Names: every `--set` name (beta, sigma, A_v, A_h, A_h1, A_h2, w, Delta, ...) and
     /// `friction`.
@@ -32,10 +38,40 @@ pub struct Args {
     /// Wave cycles per gait (the first left out of the averages when there are more).
     #[arg(long, default_value_t = 5.0)]
     pub cycles: f64,
-    /// Output directory: sweep.csv, map.png / map.svg and run.json (the settings).
+    /// Output directory: sweep.csv, map.png / map.svg and run.json (the settings); a
+    /// shard writes its sweep.csv and run.json into shard-K-of-N/ inside it.
     #[arg(long, default_value = "out/sweep")]
     pub out: PathBuf,
     /// Replace the results of another sweep (or command) in the output directory.
+    #[arg(long)]
+    pub force: bool,
+    /// Run one shard: K/N (the K-th of N, from 1; grid row i goes to shard i mod N + 1)
+    /// into OUT/shard-K-of-N/, or VAR/N and VAR+1/N to take K from the environment
+    /// variable VAR (e.g. SLURM_ARRAY_TASK_ID; +1 for an array counted from 0).
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<String>,
+    /// Print one JSON object (files and counts) instead of the text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// The subcommands of `wormesh sweep`.
+#[derive(Debug, clap::Subcommand)]
+pub enum SweepCommand {
+    /// Merge the shards (OUT/shard-K-of-N/) of a sweep into the un-sharded sweep's files.
+    Merge(MergeArgs),
+}
+
+/// Options of `wormesh sweep merge`.
+#[derive(Debug, clap::Args)]
+pub struct MergeArgs {
+    /// The folder holding the shards: the sweep's `--out`.
+    #[arg(value_name = "DIR")]
+    pub dir: PathBuf,
+    /// Where the merged sweep.csv, map.png / map.svg and run.json go [default: DIR].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Replace the results of another run in the output directory.
     #[arg(long)]
     pub force: bool,
     /// Print one JSON object (files and counts) instead of the text.
@@ -43,9 +79,17 @@ pub struct Args {
     pub json: bool,
 }
 
-/// Runs `wormesh sweep`.
+/// Runs `wormesh sweep` (or `wormesh sweep merge`).
 pub fn run(args: &Args) -> Result<()> {
+    if let Some(SweepCommand::Merge(m)) = &args.command {
+        return run_merge(m);
+    }
     let start = std::time::Instant::now();
+    let shard = args
+        .shard
+        .as_deref()
+        .map(|s| Shard::parse(s, &|var| std::env::var(var).ok()))
+        .transpose()?;
     let params = args
         .params
         .iter()
@@ -60,6 +104,7 @@ pub fn run(args: &Args) -> Result<()> {
         cycles: args.cycles,
         out: args.out.clone(),
         force: args.force,
+        shard,
         provenance: Provenance::of_this_process(),
     };
     let sets: Vec<String> = args
@@ -74,7 +119,8 @@ pub fn run(args: &Args) -> Result<()> {
             .period();
     let e = job.estimate(period)?;
     eprintln!(
-        "sweep: {} gaits with the {}: about {:.0} s of simulated time, roughly {} of wall time on one thread, {:.1} MB of CSV",
+        "sweep{}: {} gaits with the {}: about {:.0} s of simulated time, roughly {} of wall time on one thread, {:.1} MB of CSV",
+        shard.map(|s| format!(" shard {s}")).unwrap_or_default(),
         e.gaits,
         job.source.label(),
         e.simulated_s,
@@ -105,6 +151,7 @@ pub fn run(args: &Args) -> Result<()> {
                 "failed": r.failed,
                 "interrupted": r.interrupted,
                 "repaired_line": r.repaired,
+                "shard": shard.map(|s| s.to_string()),
             })
         );
     } else {
@@ -130,6 +177,13 @@ pub fn run(args: &Args) -> Result<()> {
             start.elapsed().as_secs_f64()
         );
     }
+    if let (Some(s), false) = (shard, r.interrupted || args.json) {
+        eprintln!(
+            "sweep: shard {s} done; once all {} are, merge them with `wormesh sweep merge {}`",
+            s.count(),
+            args.out.display()
+        );
+    }
     if r.interrupted {
         return Err(StudyError::Interrupted(format!(
             "{} finished rows kept in {}",
@@ -137,6 +191,48 @@ pub fn run(args: &Args) -> Result<()> {
             r.csv.display()
         ))
         .into());
+    }
+    Ok(())
+}
+
+/// Runs `wormesh sweep merge`.
+fn run_merge(args: &MergeArgs) -> Result<()> {
+    let m = merge(&Merge {
+        dir: args.dir.clone(),
+        out: args.out.clone().unwrap_or_else(|| args.dir.clone()),
+        force: args.force,
+        provenance: Provenance::of_this_process(),
+    })?;
+    let r = &m.sweep;
+    let map = r.plot.as_ref().map(|p| p.with_extension("png"));
+    if args.json {
+        say!(
+            "{}",
+            serde_json::json!({
+                "csv": r.csv.display().to_string(),
+                "map": map.as_ref().map(|p| p.display().to_string()),
+                "shards": m.shards,
+                "gaits": r.total,
+                "rows": r.rows.len(),
+                "failed": r.failed,
+            })
+        );
+    } else {
+        say!(
+            "merged {} shards: wrote {} ({} gaits{}){}",
+            m.shards,
+            r.csv.display(),
+            r.rows.len(),
+            if r.failed > 0 {
+                format!(", {} failed", r.failed)
+            } else {
+                String::new()
+            },
+            r.plot
+                .as_ref()
+                .map(|p| format!(" and {}.png/.svg", p.display()))
+                .unwrap_or_default(),
+        );
     }
     Ok(())
 }
