@@ -34,6 +34,8 @@ enum Command {
     Reproduce(commands::reproduce::Args),
     /// Sweep a grid of gait parameters in parallel; CSV and a Fig. 9f-style map.
     Sweep(commands::sweep::Args),
+    /// Optimise gait parameters for an objective with CMA-ES; the best gait as a TOML.
+    Optimise(commands::optimise::Args),
     /// Calibrate the kinematic model to an engine, or the engine to the prototype.
     #[command(subcommand)]
     Calibrate(commands::calibrate::CalibrateCommand),
@@ -62,6 +64,7 @@ fn main() -> ExitCode {
         Command::Simulate(args) => commands::simulate::run(&args),
         Command::Reproduce(args) => commands::reproduce::run(&args),
         Command::Sweep(args) => commands::sweep::run(&args),
+        Command::Optimise(args) => commands::optimise::run(&args),
         Command::Calibrate(cmd) => commands::calibrate::run(&cmd),
         Command::Follow(args) => commands::steer::run_follow(&args),
         Command::Goto(args) => commands::steer::run_goto(&args),

@@ -60,7 +60,7 @@ impl Progress for Bar {
         let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::hidden());
         bar.set_style(
             ProgressStyle::with_template(&format!(
-                "{what} {{bar:40}} {{pos}}/{{len}} ({{eta}} left)"
+                "{what} {{bar:40}} {{pos}}/{{len}} ({{eta}} left) {{msg}}"
             ))
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
         );
@@ -76,6 +76,14 @@ impl Progress for Bar {
                     bar.set_draw_target(ProgressDrawTarget::stderr());
                 }
                 bar.inc(n);
+            }
+        }
+    }
+
+    fn note(&self, text: &str) {
+        if let Ok(slot) = self.bar.lock() {
+            if let Some((bar, _)) = slot.as_ref() {
+                bar.set_message(text.to_string());
             }
         }
     }

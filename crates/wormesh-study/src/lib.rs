@@ -2,7 +2,7 @@
 //!
 //! Studies of WORMESH-II mesh robots, the library behind the command line (every command
 //! is a call of this crate and printing): the paper's cases and its claims C1-C7 written once ([`cases`], [`claims`]),
-//! reproducing the paper ([`reproduce`]), parameter sweeps ([`sweep`], split across a cluster by [`shard`]), calibration
+//! reproducing the paper ([`reproduce`]), parameter sweeps ([`sweep`], split across a cluster by [`shard`]), gait optimisation ([`optimise`]), calibration
 //! ([`calibrate`]), steering along paths ([`follow`], with tables from [`control_table`] and the
 //! controller's open-loop accuracy in [`open_loop`]), and the one-gait jobs ([`jobs`]: simulate, predict, shape), all over
 //! one source of motion vocabulary ([`Source`]). Long work reports to a
@@ -18,6 +18,7 @@ pub mod follow;
 pub mod inputs;
 pub mod jobs;
 pub mod open_loop;
+pub mod optimise;
 pub mod outputs;
 pub mod progress;
 pub mod reproduce;

@@ -11,6 +11,8 @@ pub trait Progress: Sync {
     fn start(&self, _what: &str, _total: u64) {}
     /// `n` more units are done.
     fn advance(&self, _n: u64) {}
+    /// A short note on the work so far (the best value of a search).
+    fn note(&self, _text: &str) {}
     /// The work ended (finished, failed or stopped).
     fn finish(&self) {}
 }

@@ -111,7 +111,7 @@ impl Param {
     pub fn of(name: &str, values: Vec<f64>) -> Self {
         Self {
             name: name.to_string(),
-            text: values.iter().map(|v| format!("{v:.12}")).collect(),
+            text: values.iter().map(|&v| value_text(v)).collect(),
             values,
         }
     }
@@ -286,25 +286,68 @@ fn point_job(
     friction: Option<f64>,
     idx: &[usize],
 ) -> Result<(Gait, wormesh_sim::Terrain), StudyError> {
+    let values: Vec<(&str, f64, &str)> = job
+        .params
+        .iter()
+        .zip(idx)
+        .map(|(p, &i)| (p.name.as_str(), p.values[i], p.text[i].as_str()))
+        .collect();
+    gait_at(&job.formation, base, friction, &values, "sweep point")
+}
+
+/// The text of a swept (or optimised) value, as the CSV writes it and the gait is set.
+pub(crate) fn value_text(v: f64) -> String {
+    format!("{v:.12}")
+}
+
+/// The base gait of `gait` with the `fixed` values set, and the friction they fix.
+pub(crate) fn base_and_friction(
+    gait: &str,
+    fixed: &[String],
+) -> Result<(GaitSpec, Option<f64>), StudyError> {
+    let sets: Vec<String> = fixed
+        .iter()
+        .filter(|f| !f.starts_with("friction="))
+        .cloned()
+        .collect();
+    let base = inputs::gait_spec(gait, &sets)?;
+    let mut friction = None;
+    for f in fixed.iter().filter_map(|f| f.strip_prefix("friction=")) {
+        friction =
+            Some(f.parse::<f64>().map_err(|_| {
+                StudyError::Invalid(format!("`--fixed friction={f}` is not a number"))
+            })?);
+    }
+    Ok((base, friction))
+}
+
+/// The gait and ground on `formation` of `base` with `values` set (name, value and its
+/// text; `friction` sets the ground's, else `friction` is kept); errors name `what` and
+/// the values.
+pub(crate) fn gait_at(
+    formation: &Formation,
+    base: &GaitSpec,
+    friction: Option<f64>,
+    values: &[(&str, f64, &str)],
+    what: &str,
+) -> Result<(Gait, wormesh_sim::Terrain), StudyError> {
     let mut spec = base.clone();
     let mut mu = friction;
-    for (p, &i) in job.params.iter().zip(idx) {
-        if p.name == "friction" {
-            mu = Some(p.values[i]);
+    for &(name, value, text) in values {
+        if name == "friction" {
+            mu = Some(value);
         } else {
-            spec.set(&format!("{}={}", p.name, p.text[i]))?;
+            spec.set(&format!("{name}={text}"))?;
         }
     }
     let at = || {
-        let at: Vec<String> = job
-            .params
+        let at: Vec<String> = values
             .iter()
-            .zip(idx)
-            .map(|(p, &i)| format!("{}={}", p.name, p.text[i]))
+            .map(|(name, _, text)| format!("{name}={text}"))
             .collect();
-        format!("sweep point {}", at.join(", "))
+        format!("{what} {}", at.join(", "))
     };
-    let gait = Gait::resolve(&spec, &job.formation).context(at)?;
+    let gait = Gait::resolve(&spec, formation).context(at)?;
     let terrain = TerrainSpec {
         friction: mu,
         ..TerrainSpec::default()
@@ -460,19 +503,28 @@ pub(crate) fn read_rows(
 
 /// The settings that decide a sweep's rows (the run record's).
 fn settings(job: &Sweep, base: &GaitSpec) -> serde_json::Value {
-    let base_gait = Gait::resolve(base, &job.formation)
-        .map(|g| serde_json::to_value(GaitRecord::of(&job.formation, &g)).unwrap_or_default())
-        .unwrap_or_else(|_| serde_json::Value::String(format!("{base:?}")));
     serde_json::json!({
-        "base_gait": base_gait,
+        "base_gait": base_record(base, &job.formation),
         "fixed": job.fixed,
         "params": job.params.iter().map(|p| p.name.clone()).collect::<Vec<_>>(),
         "formation": FormationRecord::of(&job.formation),
-        "engine": {
-            "name": job.source.name(),
-            "settings": job.source.engine().map(|e| engine_settings(e, None)),
-        },
+        "engine": source_record(&job.source),
         "cycles": job.cycles,
+    })
+}
+
+/// The record of a base gait: every resolved value (or the spec, if it does not resolve).
+pub(crate) fn base_record(base: &GaitSpec, formation: &Formation) -> serde_json::Value {
+    Gait::resolve(base, formation)
+        .map(|g| serde_json::to_value(GaitRecord::of(formation, &g)).unwrap_or_default())
+        .unwrap_or_else(|_| serde_json::Value::String(format!("{base:?}")))
+}
+
+/// The record of a source: its name and the engine's settings.
+pub(crate) fn source_record(source: &Source) -> serde_json::Value {
+    serde_json::json!({
+        "name": source.name(),
+        "settings": source.engine().map(|e| engine_settings(e, None)),
     })
 }
 
@@ -487,20 +539,7 @@ pub fn sweep(
 ) -> Result<SweepResult, StudyError> {
     let total = job.check()?;
     let params = &job.params;
-    let sets: Vec<String> = job
-        .fixed
-        .iter()
-        .filter(|f| !f.starts_with("friction="))
-        .cloned()
-        .collect();
-    let base = inputs::gait_spec(&job.gait, &sets)?;
-    let mut friction = None;
-    for f in job.fixed.iter().filter_map(|f| f.strip_prefix("friction=")) {
-        friction =
-            Some(f.parse::<f64>().map_err(|_| {
-                StudyError::Invalid(format!("`--fixed friction={f}` is not a number"))
-            })?);
-    }
+    let (base, friction) = base_and_friction(&job.gait, &job.fixed)?;
     let point = |index: usize| point(params, index);
     let owned = |n: usize| job.shard.is_none_or(|s| s.owns(n));
     // The engine's settings and every gait of the grid must be valid before anything runs.

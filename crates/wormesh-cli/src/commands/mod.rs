@@ -3,6 +3,7 @@
 pub mod calibrate;
 pub mod export;
 pub mod gait;
+pub mod optimise;
 pub mod predict;
 pub mod reproduce;
 pub mod robot;

@@ -190,7 +190,66 @@ pub const SETTABLE: &[&str] = &[
     "name",
 ];
 
+impl AngleValue {
+    /// The TOML value that reads back as this angle.
+    fn to_toml(&self) -> toml::Value {
+        match self {
+            Self::Number(v) => toml::Value::Float(*v),
+            Self::Text(t) => toml::Value::String(t.clone()),
+        }
+    }
+}
+
+impl AmplitudeSpec {
+    /// Writes the amplitudes set into `table` (`A_v`, `A_h`, `Delta`).
+    fn write_toml(&self, table: &mut toml::Table) {
+        for (key, value) in [
+            ("A_v", &self.a_v),
+            ("A_h", &self.a_h),
+            ("Delta", &self.delta),
+        ] {
+            if let Some(v) = value {
+                table.insert(key.into(), v.to_toml());
+            }
+        }
+    }
+}
+
 impl GaitSpec {
+    /// The spec as gait TOML, which [`GaitSpec::from_toml`] reads back as this spec.
+    pub fn to_toml(&self) -> String {
+        let mut t = toml::Table::new();
+        let text = [
+            ("preset", &self.preset),
+            ("name", &self.name),
+            ("description", &self.description),
+            ("basis", &self.basis),
+            ("active", &self.active),
+            ("mechanism", &self.mechanism),
+        ];
+        for (key, value) in text {
+            if let Some(v) = value {
+                t.insert(key.into(), toml::Value::String(v.clone()));
+            }
+        }
+        for (key, value) in [("w", &self.w), ("beta", &self.beta), ("sigma", &self.sigma)] {
+            if let Some(v) = value {
+                t.insert(key.into(), v.to_toml());
+            }
+        }
+        self.all.write_toml(&mut t);
+        if !self.jm.is_empty() {
+            let mut jms = toml::Table::new();
+            for (key, amplitudes) in &self.jm {
+                let mut one = toml::Table::new();
+                amplitudes.write_toml(&mut one);
+                jms.insert(key.clone(), toml::Value::Table(one));
+            }
+            t.insert("jm".into(), toml::Value::Table(jms));
+        }
+        t.to_string()
+    }
+
     /// Parses a gait spec from TOML text.
     ///
     /// A syntax error, an unknown field (with the allowed ones) or a value of the wrong
@@ -273,6 +332,23 @@ impl GaitSpec {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_spec_written_as_toml_reads_back_as_itself() {
+        let mut g = crate::gait::inherit(&GaitSpec {
+            preset: Some("table3".into()),
+            ..GaitSpec::default()
+        })
+        .unwrap();
+        g.set("name=table3 \"fast\"").unwrap();
+        g.set("sigma=1.5pi").unwrap();
+        g.set("A_h2=pi/64").unwrap();
+        g.set("Mjy3.Delta=0.1pi").unwrap();
+        g.beta = Some(AngleValue::Number(0.1 + 0.2));
+        let text = g.to_toml();
+        assert_eq!(GaitSpec::from_toml(&text).unwrap(), g, "{text}");
+        assert_eq!(GaitSpec::default().to_toml(), "");
+    }
 
     #[test]
     fn set_overrides_global_position_and_named_values() {

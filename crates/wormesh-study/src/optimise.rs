@@ -1,0 +1,944 @@
+//! Gait optimisation: CMA-ES (the `cmaes` crate) over chosen gait parameters within
+//! bounds, through any source, for an objective; seeded and deterministic, a generation's
+//! evaluations in parallel, Ctrl-C keeps the finished ones and a rerun resumes.
+//!
+//! The search runs in the unit box: a parameter's value is `lo + (hi - lo) r(y)`, r the
+//! reflection of y into [0, 1], so that every candidate is within its bounds and an
+//! optimum on a bound is reached; it starts at the box's centre with a step of 0.3 of it.
+//! Every evaluation is appended to evaluations.csv as it finishes, keyed by its values. A
+//! rerun with the same settings replays the search from the same seed and takes the
+//! recorded values instead of running those gaits again: an interrupted search resumed
+//! ends where an uninterrupted one does, and a rerun with a larger `--evaluations` goes on
+//! from where the last one stopped.
+//!
+//! ```
+//! use wormesh_study::optimise::maximise;
+//! use wormesh_study::progress::Cancel;
+//!
+//! // The peak of a paraboloid in the box [0, 1] x [-2, 2].
+//! let f = |_generation: usize, x: &[f64]| Some(-(x[0] - 0.3).powi(2) - 4.0 * (x[1] + 1.2).powi(2));
+//! let s = maximise(&[(0.0, 1.0), (-2.0, 2.0)], None, 7, 2000, &f, &Cancel::new()).unwrap();
+//! let (x, _) = s.best.unwrap();
+//! assert!((x[0] - 0.3).abs() < 1e-3 && (x[1] + 1.2).abs() < 1e-3);
+//! ```
+
+use crate::error::StudyError;
+use crate::outputs::{Rerun, RunFolder, Status};
+use crate::progress::{Cancel, Progress};
+use crate::source::{run, Source};
+use crate::sweep::{self, base_and_friction, gait_at, value_text};
+use cmaes::{CMAESOptions, DVector, Mode};
+use serde_json::json;
+use std::collections::{BTreeMap, HashMap};
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::Mutex;
+use wormesh_core::angle::parse_angle;
+use wormesh_core::kinematics::NoSlip;
+use wormesh_core::Formation;
+use wormesh_export::mm;
+use wormesh_export::plot::{self, LinePlot, Plot, Series};
+use wormesh_export::summary::{FormationRecord, Provenance};
+
+/// Most evaluations of one search.
+pub const MAX_EVALUATIONS: usize = 1_000_000;
+
+/// Largest population (candidates per generation).
+pub const MAX_POPULATION: usize = 10_000;
+
+/// Most optimised parameters (every corner of their box is checked before the search).
+pub const MAX_PARAMS: usize = 12;
+
+/// The search's first step, a fraction of the box.
+const STEP: f64 = 0.3;
+
+/// The value of a candidate whose run failed or was not made: below any objective's
+/// (CMA-ES only ranks the values).
+const WORST: f64 = -1e300;
+
+/// One optimised parameter: `NAME=FROM..TO`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Bound {
+    /// A `--set` name, or `friction`.
+    pub name: String,
+    /// The lower bound, rad (or the friction coefficient).
+    pub lo: f64,
+    /// The upper bound.
+    pub hi: f64,
+}
+
+/// Parses `NAME=FROM..TO` (e.g. `beta=0..2pi`), FROM below TO.
+pub fn parse_bound(s: &str) -> Result<Bound, StudyError> {
+    let bad = || {
+        StudyError::Invalid(format!(
+            "`--param {s}` is not NAME=FROM..TO (e.g. beta=0..2pi)"
+        ))
+    };
+    let (name, span) = s.split_once('=').ok_or_else(bad)?;
+    let (from, to) = span.split_once("..").ok_or_else(bad)?;
+    if name.trim().is_empty() || from.trim().is_empty() || to.trim().is_empty() {
+        return Err(bad());
+    }
+    if to.starts_with('.') || to.contains(':') {
+        return Err(bad());
+    }
+    let field = format!("--param {}", name.trim());
+    let (lo, hi) = (parse_angle(&field, from)?, parse_angle(&field, to)?);
+    if lo >= hi {
+        return Err(StudyError::out_of_range(
+            &format!("{field}: TO"),
+            value_text(hi),
+            &format!("above FROM = {}", value_text(lo)),
+        ));
+    }
+    Ok(Bound {
+        name: name.trim().to_string(),
+        lo,
+        hi,
+    })
+}
+
+/// What the search maximises.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Objective {
+    /// Speed, mm/s.
+    Speed,
+    /// The velocity's component along a direction of the gait frame (rad from +x), mm/s.
+    SpeedAlong(f64),
+    /// Minus the contact slip over the body speed (engines only): less slip is better.
+    Slip,
+    /// The turn rate's magnitude, deg/s.
+    TurnRate,
+}
+
+impl Objective {
+    /// Parses `speed`, `speed-along=DEG` (an angle: `90`, `0.5pi`, `90deg`; a bare
+    /// number is degrees), `slip` or `turn-rate`.
+    pub fn parse(s: &str) -> Result<Self, StudyError> {
+        Ok(match s.trim() {
+            "speed" => Self::Speed,
+            "slip" => Self::Slip,
+            "turn-rate" => Self::TurnRate,
+            other => match other.strip_prefix("speed-along=") {
+                Some(deg) => {
+                    let rad = match deg.trim().parse::<f64>() {
+                        Ok(d) if d.is_finite() => d.to_radians(),
+                        _ => parse_angle("--objective speed-along", deg)?,
+                    };
+                    Self::SpeedAlong(rad)
+                }
+                None => {
+                    return Err(StudyError::Invalid(format!(
+                        "`--objective {other}` is unknown: allowed speed, speed-along=DEG, slip, turn-rate"
+                    )))
+                }
+            },
+        })
+    }
+
+    /// Its name and unit.
+    pub fn describe(&self) -> String {
+        match self {
+            Self::Speed => "speed (mm/s)".into(),
+            Self::SpeedAlong(rad) => {
+                format!("speed along {:.6} deg (mm/s)", rad.to_degrees())
+            }
+            Self::Slip => "minus the slip".into(),
+            Self::TurnRate => "turn rate (deg/s)".into(),
+        }
+    }
+
+    /// Its value for an outcome of a gait of `period` s (None: the source has no slip).
+    fn value(&self, o: &crate::Outcome, period: f64) -> Option<f64> {
+        match self {
+            Self::Speed => Some(mm(o.speed())),
+            Self::SpeedAlong(rad) => Some(mm(o.v[0] * rad.cos() + o.v[1] * rad.sin())),
+            Self::Slip => o.slip.map(|s| -s),
+            Self::TurnRate => Some((o.heading_per_cycle / period).to_degrees().abs()),
+        }
+    }
+}
+
+/// One generation of a search.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Generation {
+    /// Its number, from 1.
+    pub generation: usize,
+    /// Evaluations so far.
+    pub evaluations: usize,
+    /// The best value so far.
+    pub best: f64,
+    /// The best value of this generation.
+    pub generation_best: f64,
+    /// The step size after it (of the unit box).
+    pub sigma: f64,
+}
+
+/// A finished (or stopped) search.
+#[derive(Debug, Clone)]
+pub struct Search {
+    /// Every finished generation.
+    pub history: Vec<Generation>,
+    /// The best candidate's values and its value (None if none was evaluated).
+    pub best: Option<(Vec<f64>, f64)>,
+    /// Evaluations CMA-ES counted (a stopped generation's in full).
+    pub evaluations: usize,
+    /// Why it stopped: `evaluations` (the budget), `interrupted`, or CMA-ES's reasons.
+    pub stopped: String,
+}
+
+/// The reflection of `y` into [0, 1].
+fn reflect(y: f64) -> f64 {
+    let t = y.rem_euclid(2.0);
+    if t > 1.0 {
+        2.0 - t
+    } else {
+        t
+    }
+}
+
+/// Maximises `f` over the box `bounds` (`(lo, hi)` per parameter) with CMA-ES from the
+/// box's centre: `population` candidates per generation (None: CMA-ES's default,
+/// 4 + 3 ln n), seeded by `seed`, until `budget` evaluations are made or CMA-ES converges.
+/// A generation's candidates are evaluated in parallel, `f(generation, values)` (the
+/// generation from 1); `f` returns None for a candidate it did not evaluate (stopped),
+/// which ends the search. `cancel` stops it between generations.
+pub fn maximise(
+    bounds: &[(f64, f64)],
+    population: Option<usize>,
+    seed: u64,
+    budget: usize,
+    f: &(dyn Fn(usize, &[f64]) -> Option<f64> + Sync),
+    cancel: &Cancel,
+) -> Result<Search, StudyError> {
+    let point = |y: &DVector<f64>| -> Vec<f64> {
+        y.iter()
+            .zip(bounds)
+            .map(|(&y, &(lo, hi))| lo + (hi - lo) * reflect(y))
+            .collect()
+    };
+    let skipped = AtomicBool::new(false);
+    let generation = AtomicUsize::new(1);
+    let objective = |y: &DVector<f64>| -> f64 {
+        f(generation.load(Ordering::SeqCst), &point(y)).unwrap_or_else(|| {
+            skipped.store(true, Ordering::SeqCst);
+            WORST
+        })
+    };
+    let mut options = CMAESOptions::new(vec![0.5; bounds.len()], STEP)
+        .mode(Mode::Maximize)
+        .seed(seed);
+    if let Some(p) = population {
+        options = options.population_size(p);
+    }
+    let mut state = options
+        .build(objective)
+        .map_err(|e| StudyError::Invalid(format!("CMA-ES refused its settings: {e:?}")))?;
+    let mut history = Vec::new();
+    let stopped = loop {
+        if state.function_evals() >= budget {
+            break "evaluations".to_string();
+        }
+        if cancel.is_cancelled() {
+            break "interrupted".to_string();
+        }
+        generation.store(state.generation() + 1, Ordering::SeqCst);
+        let end = state.next_parallel();
+        if skipped.load(Ordering::SeqCst) {
+            // A generation not wholly evaluated is not one.
+            break "interrupted".to_string();
+        }
+        if let (Some(best), Some(now)) = (
+            state.overall_best_individual(),
+            state.current_best_individual(),
+        ) {
+            history.push(Generation {
+                generation: state.generation(),
+                evaluations: state.function_evals(),
+                best: best.value,
+                generation_best: now.value,
+                sigma: state.sigma(),
+            });
+        }
+        if let Some(end) = end {
+            let reasons: Vec<String> = end.reasons.iter().map(|r| format!("{r:?}")).collect();
+            break reasons.join(", ");
+        }
+    };
+    let best = state
+        .overall_best_individual()
+        .filter(|b| b.value > WORST)
+        .map(|b| (point(&b.point), b.value));
+    Ok(Search {
+        history,
+        best,
+        evaluations: state.function_evals(),
+        stopped,
+    })
+}
+
+/// A gait optimisation to run.
+#[derive(Debug, Clone)]
+pub struct Optimise {
+    /// The optimised parameters and their bounds.
+    pub bounds: Vec<Bound>,
+    /// Fixed values for every gait: `NAME=VALUE` as `--set`, or `friction=MU`.
+    pub fixed: Vec<String>,
+    /// The base gait: a preset or a gait TOML file.
+    pub gait: String,
+    /// The formation.
+    pub formation: Formation,
+    /// The source of motion.
+    pub source: Source,
+    /// Wave cycles per gait (the first left out of the averages when there are more).
+    pub cycles: f64,
+    /// What is maximised.
+    pub objective: Objective,
+    /// The budget of evaluations (a rerun with a larger one goes on).
+    pub evaluations: usize,
+    /// Candidates per generation (None: CMA-ES's default).
+    pub population: Option<usize>,
+    /// The search's seed.
+    pub seed: u64,
+    /// Output folder.
+    pub out: PathBuf,
+    /// Replace a folder that holds another run.
+    pub force: bool,
+    /// What asked for it.
+    pub provenance: Provenance,
+}
+
+impl Optimise {
+    /// Checks the settings before any work: the cycles (as a sweep's), 1 to
+    /// [`MAX_PARAMS`] parameters each once and not also fixed, an evaluation budget of 1
+    /// to [`MAX_EVALUATIONS`], a population of 2 to [`MAX_POPULATION`], and a source with
+    /// slip for the `slip` objective.
+    pub fn check(&self) -> Result<(), StudyError> {
+        if !(self.cycles.is_finite() && self.cycles > 0.0 && self.cycles <= sweep::MAX_CYCLES) {
+            return Err(StudyError::out_of_range(
+                "--cycles",
+                self.cycles,
+                &format!("a number in (0, {}]", sweep::MAX_CYCLES),
+            ));
+        }
+        if !(1..=MAX_PARAMS).contains(&self.bounds.len()) {
+            return Err(StudyError::out_of_range(
+                "--param",
+                format!("{} parameters", self.bounds.len()),
+                &format!("1 to {MAX_PARAMS}"),
+            ));
+        }
+        for (k, b) in self.bounds.iter().enumerate() {
+            if self.bounds[..k].iter().any(|c| c.name == b.name) {
+                return Err(StudyError::Invalid(format!(
+                    "`--param {}` is given twice: optimise each parameter once",
+                    b.name
+                )));
+            }
+            if self
+                .fixed
+                .iter()
+                .any(|f| f.split_once('=').map(|(n, _)| n.trim()) == Some(b.name.as_str()))
+            {
+                return Err(StudyError::Invalid(format!(
+                    "`{}` is both optimised (`--param`) and fixed (`--fixed`): choose one",
+                    b.name
+                )));
+            }
+        }
+        if !(1..=MAX_EVALUATIONS).contains(&self.evaluations) {
+            return Err(StudyError::out_of_range(
+                "--evaluations",
+                self.evaluations,
+                &format!("1..={MAX_EVALUATIONS}"),
+            ));
+        }
+        if let Some(p) = self.population {
+            if !(2..=MAX_POPULATION).contains(&p) {
+                return Err(StudyError::out_of_range(
+                    "--population",
+                    p,
+                    &format!("2..={MAX_POPULATION}"),
+                ));
+            }
+        }
+        if self.objective == Objective::Slip && self.source.engine().is_none() {
+            return Err(StudyError::Invalid(
+                "`--objective slip` needs an engine: the kinematic model has no slip".into(),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// A finished (or interrupted) optimisation.
+#[derive(Debug, Clone)]
+pub struct Optimised {
+    /// The search.
+    pub search: Search,
+    /// The evaluations in evaluations.csv (made now or taken from an earlier run).
+    pub evaluations: usize,
+    /// The best candidate's row of evaluations.csv (None if none was evaluated).
+    pub best_row: Option<Vec<String>>,
+    /// The header of evaluations.csv.
+    pub header: Vec<String>,
+    /// Evaluations taken from an earlier run.
+    pub done_before: usize,
+    /// Evaluations whose run failed.
+    pub failed: usize,
+    /// Whether it was interrupted.
+    pub interrupted: bool,
+    /// The best gait's TOML file (None if none was evaluated).
+    pub best_gait: Option<PathBuf>,
+    /// The output folder.
+    pub out: PathBuf,
+}
+
+/// The result columns of evaluations.csv after the parameters.
+const COLUMNS: [&str; 7] = [
+    "objective",
+    "v_x_mm_s",
+    "v_y_mm_s",
+    "speed_mm_s",
+    "heading_deg_per_cycle",
+    "slip",
+    "status",
+];
+
+/// Runs `job` into its folder: evaluations.csv (every candidate), history.csv and
+/// history.png / .svg (the convergence), best.toml (the best gait, for `--gait`),
+/// summary.json and run.json. A rerun with the same settings resumes (see the module);
+/// Ctrl-C (`cancel`) keeps the finished evaluations.
+pub fn optimise(
+    job: &Optimise,
+    progress: &dyn Progress,
+    cancel: &Cancel,
+) -> Result<Optimised, StudyError> {
+    job.check()?;
+    let (base, friction) = base_and_friction(&job.gait, &job.fixed)?;
+    if let Some(engine) = job.source.engine() {
+        engine.check(&job.formation)?;
+    }
+    // Every corner of the box must be a valid gait before anything runs.
+    let d = job.bounds.len();
+    for corner in 0..1usize << d {
+        let values: Vec<(f64, String)> = job
+            .bounds
+            .iter()
+            .enumerate()
+            .map(|(k, b)| {
+                let v = if corner >> k & 1 == 1 { b.hi } else { b.lo };
+                (v, value_text(v))
+            })
+            .collect();
+        let at: Vec<(&str, f64, &str)> = job
+            .bounds
+            .iter()
+            .zip(&values)
+            .map(|(b, (v, t))| (b.name.as_str(), *v, t.as_str()))
+            .collect();
+        gait_at(&job.formation, &base, friction, &at, "the bounds' corner")?;
+    }
+    let settings = json!({
+        "base_gait": sweep::base_record(&base, &job.formation),
+        "fixed": job.fixed,
+        "bounds": job.bounds.iter().map(|b| json!({"name": b.name, "lo": b.lo, "hi": b.hi})).collect::<Vec<_>>(),
+        "formation": FormationRecord::of(&job.formation),
+        "engine": sweep::source_record(&job.source),
+        "cycles": job.cycles,
+        "objective": job.objective.describe(),
+        "population": job.population,
+        "seed": job.seed,
+    });
+    let mut folder = RunFolder::claim(
+        &job.out,
+        "optimise",
+        settings,
+        job.provenance.clone(),
+        Rerun::Resume,
+        job.force,
+    )?;
+    let csv_path = job.out.join("evaluations.csv");
+    let mut header: Vec<String> = vec!["evaluation".into(), "generation".into()];
+    header.extend(job.bounds.iter().map(|b| b.name.clone()));
+    header.extend(COLUMNS.iter().map(|c| c.to_string()));
+    // The evaluations of an earlier run with the same settings (a torn last row dropped),
+    // kept in the file and taken by their values.
+    let mut kept = BTreeMap::new();
+    if csv_path.is_file() {
+        if !folder.resumed && !job.force {
+            return folder.close(Err(StudyError::Invalid(format!(
+                "{} has no record of the settings that made it: choose another --out, or add --force to replace it",
+                csv_path.display()
+            ))));
+        }
+        if folder.resumed {
+            kept = sweep::read_rows(&csv_path, &header)?.0;
+        }
+    }
+    let cache: HashMap<Vec<String>, Vec<String>> = kept
+        .values()
+        .map(|row| (row[2..2 + d].to_vec(), row.clone()))
+        .collect();
+    sweep::write_rows(&csv_path, &header, &kept)?;
+    folder.wrote(&csv_path)?;
+    let io_error = |e: String| StudyError::Invalid(format!("{}: {e}", csv_path.display()));
+    let writer = Mutex::new(csv::Writer::from_writer(
+        std::fs::OpenOptions::new()
+            .append(true)
+            .open(&csv_path)
+            .map_err(|e| io_error(e.to_string()))?,
+    ));
+    // New rows' provisional numbers follow the kept ones' (renumbered at the end).
+    let made = AtomicUsize::new(kept.keys().next_back().map_or(0, |&k| k + 1));
+    let done_before = AtomicUsize::new(0);
+    let used: Mutex<Vec<Vec<String>>> = Mutex::new(Vec::new());
+    let error: Mutex<Option<StudyError>> = Mutex::new(None);
+    let best = Mutex::new(f64::NEG_INFINITY);
+    let skip = if job.cycles >= 2.0 { 1 } else { 0 };
+    let objective_index = 2 + d;
+    let evaluate = |g: usize, x: &[f64]| -> Option<f64> {
+        let texts: Vec<String> = x.iter().map(|&v| value_text(v)).collect();
+        let row = if let Some(row) = cache.get(&texts) {
+            done_before.fetch_add(1, Ordering::SeqCst);
+            row.clone()
+        } else {
+            if cancel.is_cancelled() {
+                return None;
+            }
+            let values: Vec<(&str, f64, &str)> = job
+                .bounds
+                .iter()
+                .zip(x.iter().zip(&texts))
+                // The value as recorded (and set in a gait by its text).
+                .map(|(b, (&v, t))| (b.name.as_str(), t.parse().unwrap_or(v), t.as_str()))
+                .collect();
+            let mut row = vec![
+                made.fetch_add(1, Ordering::SeqCst).to_string(),
+                g.to_string(),
+            ];
+            row.extend(texts.iter().cloned());
+            let outcome = gait_at(&job.formation, &base, friction, &values, "candidate").and_then(
+                |(gait, terrain)| {
+                    let o = run(
+                        &job.formation,
+                        &gait,
+                        &terrain,
+                        &job.source,
+                        &NoSlip,
+                        job.cycles,
+                        skip,
+                    )?;
+                    Ok((o, gait.period()))
+                },
+            );
+            match outcome {
+                Ok((o, period)) => match job.objective.value(&o, period) {
+                    Some(v) => {
+                        row.push(format!("{v:.9}"));
+                        for v in [
+                            mm(o.v[0]),
+                            mm(o.v[1]),
+                            mm(o.speed()),
+                            o.heading_per_cycle.to_degrees() + 0.0,
+                        ] {
+                            row.push(format!("{v:.6}"));
+                        }
+                        row.push(o.slip.map(|s| format!("{s:.6}")).unwrap_or_default());
+                        row.push("ok".into());
+                    }
+                    None => {
+                        row.extend(std::iter::repeat_n(String::new(), COLUMNS.len() - 1));
+                        row.push("failed: no value of the objective".into());
+                    }
+                },
+                Err(e) => {
+                    row.extend(std::iter::repeat_n(String::new(), COLUMNS.len() - 1));
+                    row.push(format!("failed: {e}").replace([',', '\n'], ";"));
+                }
+            }
+            let written = writer
+                .lock()
+                .map_err(|_| "poisoned".to_string())
+                .and_then(|mut w| {
+                    w.write_record(&row).map_err(|e| e.to_string())?;
+                    w.flush().map_err(|e| e.to_string())
+                });
+            if let Err(e) = written {
+                if let Ok(mut slot) = error.lock() {
+                    slot.get_or_insert(io_error(e));
+                }
+                return None;
+            }
+            row
+        };
+        let value = row[objective_index].parse::<f64>().unwrap_or(WORST);
+        if let Ok(mut b) = best.lock() {
+            if value > *b && value > WORST {
+                *b = value;
+                progress.note(&format!("best {value:.6}"));
+            }
+        }
+        progress.advance(1);
+        if let Ok(mut u) = used.lock() {
+            u.push(row);
+        }
+        Some(value)
+    };
+    progress.start("optimise", job.evaluations as u64);
+    let bounds: Vec<(f64, f64)> = job.bounds.iter().map(|b| (b.lo, b.hi)).collect();
+    let search = maximise(
+        &bounds,
+        job.population,
+        job.seed,
+        job.evaluations,
+        &evaluate,
+        cancel,
+    );
+    progress.finish();
+    if let Some(e) = error.into_inner().ok().flatten() {
+        return folder.close(Err(e));
+    }
+    let search = match search {
+        Ok(s) => s,
+        Err(e) => return folder.close(Err(e)),
+    };
+    // In a deterministic order: by generation, then by the values.
+    let mut rows = used
+        .into_inner()
+        .map_err(|_| StudyError::Invalid("evaluations poisoned".into()))?;
+    rows.sort_by(|a, b| {
+        let g = |r: &Vec<String>| r[1].parse::<usize>().unwrap_or(usize::MAX);
+        g(a).cmp(&g(b)).then_with(|| a[2..2 + d].cmp(&b[2..2 + d]))
+    });
+    rows.dedup_by(|a, b| a[2..2 + d] == b[2..2 + d]);
+    let rows: BTreeMap<usize, Vec<String>> = rows
+        .into_iter()
+        .enumerate()
+        .map(|(k, mut r)| {
+            r[0] = k.to_string();
+            (k, r)
+        })
+        .collect();
+    let result = write_results(
+        job,
+        &base,
+        &mut folder,
+        &header,
+        rows,
+        search,
+        done_before.into_inner(),
+    );
+    match result {
+        Ok(r) if r.interrupted => {
+            folder.end(
+                Status::Interrupted,
+                Some(format!("{} evaluations", r.evaluations)),
+            )?;
+            Ok(r)
+        }
+        other => folder.close(other),
+    }
+}
+
+/// Writes the results of `search` (its evaluations `rows`) into `folder`.
+fn write_results(
+    job: &Optimise,
+    base: &wormesh_core::GaitSpec,
+    folder: &mut RunFolder,
+    header: &[String],
+    rows: BTreeMap<usize, Vec<String>>,
+    search: Search,
+    done_before: usize,
+) -> Result<Optimised, StudyError> {
+    let d = job.bounds.len();
+    let out = job.out.clone();
+    let csv_path = out.join("evaluations.csv");
+    sweep::write_rows(&csv_path, header, &rows)?;
+    let history_path = out.join("history.csv");
+    let history: BTreeMap<usize, Vec<String>> = search
+        .history
+        .iter()
+        .map(|g| {
+            (
+                g.generation,
+                vec![
+                    g.generation.to_string(),
+                    g.evaluations.to_string(),
+                    format!("{:.9}", g.best),
+                    format!("{:.9}", g.generation_best),
+                    format!("{:.9e}", g.sigma),
+                ],
+            )
+        })
+        .collect();
+    let history_header: Vec<String> = [
+        "generation",
+        "evaluations",
+        "best",
+        "generation_best",
+        "sigma",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    sweep::write_rows(&history_path, &history_header, &history)?;
+    folder.wrote(&history_path)?;
+    if !search.history.is_empty() {
+        let series = |name: &str, value: fn(&Generation) -> f64| Series {
+            name: name.into(),
+            points: search
+                .history
+                .iter()
+                .map(|g| (g.evaluations as f64, value(g)))
+                .collect(),
+            mark_start: false,
+        };
+        let [png, svg] = plot::write(
+            &out.join("history"),
+            &Plot::Lines(LinePlot {
+                title: format!(
+                    "CMA-ES, {} ({}): {}",
+                    base.name.clone().unwrap_or_else(|| "gait".into()),
+                    job.source.label(),
+                    job.objective.describe()
+                ),
+                x_label: "evaluations".into(),
+                y_label: job.objective.describe(),
+                series: vec![
+                    series("best so far", |g| g.best),
+                    series("generation's best", |g| g.generation_best),
+                ],
+                equal_axes: false,
+            }),
+        )?;
+        folder.wrote(&png)?;
+        folder.wrote(&svg)?;
+    }
+    let failed = sweep::failed(&rows);
+    let best_row = search.best.as_ref().and_then(|(x, _)| {
+        let texts: Vec<String> = x.iter().map(|&v| value_text(v)).collect();
+        rows.values().find(|r| r[2..2 + d] == texts[..]).cloned()
+    });
+    let best_gait = match &best_row {
+        Some(row) => {
+            let mut spec = base.clone();
+            let mut ground = Vec::new();
+            for (b, text) in job.bounds.iter().zip(&row[2..2 + d]) {
+                if b.name == "friction" {
+                    ground.push(format!("friction = {text}"));
+                } else {
+                    spec.set(&format!("{}={text}", b.name))?;
+                }
+            }
+            let name = base.name.clone().unwrap_or_else(|| "gait".into());
+            spec.name = Some(format!("{name} optimised"));
+            spec.description = Some(format!(
+                "{name} with the best {} found by wormesh optimise ({}, seed {})",
+                job.objective.describe(),
+                job.source.label(),
+                job.seed
+            ));
+            let mut text = format!(
+                "# wormesh optimise: {} = {} (evaluation {} of {})\n",
+                job.objective.describe(),
+                row[2 + d],
+                row[0],
+                rows.len()
+            );
+            if !ground.is_empty() {
+                text.push_str(&format!(
+                    "# on ground with {} (a terrain file's, not the gait's)\n",
+                    ground.join(", ")
+                ));
+            }
+            text.push_str(&spec.to_toml());
+            let path = out.join("best.toml");
+            std::fs::write(&path, text)
+                .map_err(|e| StudyError::Invalid(format!("writing {}: {e}", path.display())))?;
+            folder.wrote(&path)?;
+            Some(path)
+        }
+        None => None,
+    };
+    let interrupted = search.stopped == "interrupted";
+    let column = |name: &str| -> serde_json::Value {
+        let k = header.iter().position(|h| h == name);
+        best_row
+            .as_ref()
+            .zip(k)
+            .and_then(|(r, k)| r[k].parse::<f64>().ok())
+            .map_or(serde_json::Value::Null, |v| json!(v))
+    };
+    let summary = json!({
+        "objective": job.objective.describe(),
+        "best_value": column("objective"),
+        "best": best_row.as_ref().map(|r| {
+            job.bounds
+                .iter()
+                .zip(&r[2..2 + d])
+                .map(|(b, t)| (b.name.clone(), json!(t.parse::<f64>().ok())))
+                .collect::<serde_json::Map<_, _>>()
+        }),
+        "v_x_mm_s": column("v_x_mm_s"),
+        "v_y_mm_s": column("v_y_mm_s"),
+        "speed_mm_s": column("speed_mm_s"),
+        "heading_deg_per_cycle": column("heading_deg_per_cycle"),
+        "slip": column("slip"),
+        "evaluations": rows.len(),
+        "done_before": done_before,
+        "failed": failed,
+        "generations": search.history.len(),
+        "stopped": search.stopped,
+        "interrupted": interrupted,
+        "seed": job.seed,
+        "population": job.population,
+        "engine": job.source.name(),
+        "best_gait": best_gait.as_ref().map(|p| p.display().to_string()),
+        "evaluations_csv": csv_path.display().to_string(),
+        "history_csv": history_path.display().to_string(),
+        "provenance": job.provenance,
+    });
+    let summary_path = out.join("summary.json");
+    wormesh_export::summary::write_json(&summary_path, &summary)?;
+    folder.wrote(&summary_path)?;
+    Ok(Optimised {
+        evaluations: rows.len(),
+        search,
+        best_row,
+        header: header.to_vec(),
+        done_before,
+        failed,
+        interrupted,
+        best_gait,
+        out,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::atomic::AtomicU64;
+
+    #[test]
+    fn the_search_finds_a_known_optimum_inside_and_on_the_bounds_to_1e_3() {
+        // Inside: a tilted, ill-conditioned paraboloid in 3 dimensions.
+        let f = |_: usize, x: &[f64]| {
+            let (a, b, c) = (x[0] - 0.25, x[1] + 1.5, x[2] - 2.0);
+            Some(-(a * a + 30.0 * b * b + 4.0 * c * c + 3.0 * a * b))
+        };
+        let bounds = [(0.0, 1.0), (-2.0, 2.0), (0.0, 6.3)];
+        let s = maximise(&bounds, None, 3, 4000, &f, &Cancel::new()).unwrap();
+        let (x, v) = s.best.unwrap();
+        for (got, want) in x.iter().zip([0.25, -1.5, 2.0]) {
+            assert!((got - want).abs() < 1e-3, "{x:?}");
+        }
+        assert!(v > -1e-6 && v <= 0.0);
+        assert!(s.history.windows(2).all(|w| w[1].best >= w[0].best));
+        // On a bound: the slope rises to x = 1 (reached through the reflection).
+        let g = |_: usize, x: &[f64]| Some(x[0] - (x[1] - 0.5).powi(2));
+        let s = maximise(
+            &[(0.0, 1.0), (0.0, 1.0)],
+            Some(8),
+            1,
+            2000,
+            &g,
+            &Cancel::new(),
+        )
+        .unwrap();
+        let (x, _) = s.best.unwrap();
+        assert!(
+            (x[0] - 1.0).abs() < 1e-3 && (x[1] - 0.5).abs() < 1e-3,
+            "{x:?}"
+        );
+        // The same seed, the same search.
+        let again = maximise(
+            &[(0.0, 1.0), (0.0, 1.0)],
+            Some(8),
+            1,
+            2000,
+            &g,
+            &Cancel::new(),
+        )
+        .unwrap();
+        assert_eq!(again.best.unwrap().0, x);
+    }
+
+    /// Asks to stop once `after` evaluations are done.
+    struct StopAfter {
+        after: u64,
+        done: AtomicU64,
+        cancel: Cancel,
+    }
+
+    impl Progress for StopAfter {
+        fn advance(&self, n: u64) {
+            if self.done.fetch_add(n, Ordering::SeqCst) + n >= self.after {
+                self.cancel.cancel();
+            }
+        }
+    }
+
+    #[test]
+    fn an_interrupted_search_resumed_ends_as_an_uninterrupted_one() {
+        let dir = std::env::temp_dir().join(format!("wormesh-optimise-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let job = |out: &str| Optimise {
+            bounds: vec![
+                parse_bound("beta=0..2pi").unwrap(),
+                parse_bound("A_h=0..pi/30").unwrap(),
+            ],
+            fixed: vec![],
+            gait: "fig9a".into(),
+            formation: Formation::imc(),
+            source: Source::Kinematics,
+            cycles: 2.0,
+            objective: Objective::SpeedAlong(0.0),
+            evaluations: 120,
+            population: Some(6),
+            seed: 11,
+            out: dir.join(out),
+            force: false,
+            provenance: Provenance::new(vec!["test".into()]),
+        };
+        let files = |out: &str| -> Vec<String> {
+            ["evaluations.csv", "history.csv", "best.toml"]
+                .iter()
+                .map(|f| std::fs::read_to_string(dir.join(out).join(f)).unwrap())
+                .collect()
+        };
+        let whole = optimise(&job("whole"), &crate::progress::Silent, &Cancel::new()).unwrap();
+        assert!(!whole.interrupted && whole.search.evaluations == 120);
+        let cancel = Cancel::new();
+        let stop = StopAfter {
+            after: 50,
+            done: AtomicU64::new(0),
+            cancel: cancel.clone(),
+        };
+        let cut = optimise(&job("cut"), &stop, &cancel).unwrap();
+        assert!(cut.interrupted, "{}", cut.search.stopped);
+        let record = std::fs::read_to_string(dir.join("cut/run.json")).unwrap();
+        assert!(record.contains("\"interrupted\""), "{record}");
+        let kept = std::fs::read_to_string(dir.join("cut/evaluations.csv")).unwrap();
+        let kept = kept.lines().count() - 1;
+        assert_eq!(cut.evaluations, kept);
+        assert!((50..120).contains(&kept), "{kept} evaluations kept");
+        // Resumed and interrupted again: the kept evaluations stay in the file.
+        let cancel = Cancel::new();
+        let stop = StopAfter {
+            after: 90,
+            done: AtomicU64::new(0),
+            cancel: cancel.clone(),
+        };
+        let again = optimise(&job("cut"), &stop, &cancel).unwrap();
+        assert!(again.interrupted && again.done_before == kept);
+        let kept = again.evaluations;
+        assert!((90..120).contains(&kept), "{kept} evaluations kept");
+        let resumed = optimise(&job("cut"), &crate::progress::Silent, &Cancel::new()).unwrap();
+        assert_eq!(resumed.done_before, kept);
+        assert!(!resumed.interrupted);
+        assert_eq!(files("cut"), files("whole"));
+        assert_eq!(resumed.search.best, whole.search.best);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
