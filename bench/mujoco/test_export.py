@@ -1,6 +1,8 @@
 """CI test: the exported MJCF of the 3x3 composition and of a 2x4 formation loads in
 MuJoCo, steps 2000 steps without an instability warning, keeps its welded loops closed
-and tracks the gait with its actuated joints.
+and tracks the gait with its actuated joints; the model has a lit floor and a camera,
+and a wormesh trajectory replayed in it (replay.py) renders frames that are not dark
+and not all alike (where this machine can render offscreen; else it says why).
 
 Usage: python test_export.py PATH_TO_WORMESH_BINARY
 """
@@ -14,7 +16,10 @@ import tempfile
 import mujoco
 import numpy as np
 
+import replay
 import wm_mujoco
+
+BRIGHTNESS_FLOOR = 60.0
 
 TRACKING_RMS_DEG = 2.0
 TRACKING_MAX_DEG = 6.0
@@ -54,6 +59,47 @@ def check(xml, targets):
     return warnings, math.sqrt(float(np.mean(err ** 2))), float(err.max()), 1e3 * max(gaps, default=0.0), bool(np.all(np.isfinite(data.qpos)))
 
 
+def check_render(binary, work):
+    """The replay of table3 in the exported model: lights, floor and camera, then two
+    rendered frames (offscreen) that are bright enough and differ. Returns (ok, text)."""
+    xml = os.path.join(work, "table3.xml")
+    subprocess.run([binary, "export", "mjcf", "--gait", "table3", "-o", xml], check=True, capture_output=True)
+    out = os.path.join(work, "run")
+    subprocess.run([binary, "simulate", "--gait", "table3", "--cycles", "1", "--out", out], check=True, capture_output=True)
+    r = replay.Replay(xml, xml[:-4] + ".targets.csv", os.path.join(out, "trajectory.csv"))
+    m = r.model
+    floor = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "ground")
+    if m.nlight < 1 or m.geom_matid[floor] < 0 or mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_CAMERA, "iso") < 0:
+        return False, "the model lacks its light, floor material or camera"
+    # The replay puts the CMs where the run did (the fit of the layout at rest).
+    k = len(r.t) - 1
+    r.pose(k)
+    err = max(np.linalg.norm(r.data.body(n).xpos[:2] - r.xy[n][k]) for n in r.cms)
+    # Within 60 mm: MuJoCo closes the loops with its own joints and servo compliance, not
+    # with wormesh's shape solver (docs: bench/mujoco/replay.py); a wrong frame or
+    # layout puts them hundreds of mm off.
+    if err > 0.06 or r.weld_gap() > 1e-3:
+        return False, f"the replayed CMs are {1e3 * err:.1f} mm from the trajectory's, its loops {1e3 * r.weld_gap():.2f} mm open"
+    try:
+        frames = replay.render_frames(r, os.path.join(work, "frames"), max(1, len(r.t) // 2), 320, 240)
+    except Exception as e:  # no OpenGL context on this machine
+        return True, f"model checks passed; cannot render offscreen here ({type(e).__name__}: {e})"
+    for path in frames:
+        with open(path, "rb") as f:
+            if f.read(8) != b"\x89PNG\r\n\x1a\n":
+                return False, f"{path} is not a PNG"
+    renderer = mujoco.Renderer(m, 240, 320)
+    shots = []
+    for kk in (0, len(r.t) - 1):
+        r.pose(kk)
+        renderer.update_scene(r.data, camera="iso")
+        shots.append(renderer.render().astype(float))
+    bright = min(float(s.mean()) for s in shots)
+    moved = float(np.abs(shots[0] - shots[1]).mean())
+    ok = bright > BRIGHTNESS_FLOOR and moved > 0.5
+    return ok, f"rendered {len(frames)} frames: mean brightness {bright:.0f} (> {BRIGHTNESS_FLOOR:.0f}), first and last differ by {moved:.1f}"
+
+
 def main():
     binary = sys.argv[1]
     passed = failed = 0
@@ -68,6 +114,10 @@ def main():
             )
             passed += ok
             failed += not ok
+        ok, text = check_render(binary, work)
+        print(f"replay and render (table3): {text}: {'ok' if ok else 'FAILED'}")
+        passed += ok
+        failed += not ok
     print(f"mujoco: {passed} passed, {failed} failed")
     sys.exit(0 if failed == 0 else 1)
 

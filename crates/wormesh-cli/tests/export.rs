@@ -72,3 +72,29 @@ fn mjcf_has_every_joint_actuator_and_loop_weld() {
     assert_eq!(csv.lines().count(), 201);
     assert_eq!(csv.lines().next().unwrap().split(',').count(), 1 + 48);
 }
+
+#[test]
+fn mjcf_on_a_slope_takes_the_slopes_gravity() {
+    let dir = scratch("mjcf-slope");
+    let slope = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/slope.toml");
+    let out = wormesh(
+        &dir,
+        &[
+            "export",
+            "mjcf",
+            "--terrain",
+            slope.to_str().unwrap(),
+            "-o",
+            "m.xml",
+        ],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let xml = std::fs::read_to_string(dir.join("m.xml")).unwrap();
+    // 5 degrees rising towards +Y_g: g sin 5 = 0.855 m/s^2 towards -Y_g.
+    let option = xml.lines().find(|l| l.contains("<option ")).unwrap();
+    assert!(option.contains(r#"gravity="0 -0.85"#), "{option}");
+}

@@ -68,7 +68,7 @@ const REFUSED: &[(&str, &str, &[&str])] = &[
 ];
 
 /// Terrain files (read by wormesh-sim's `TerrainSpec`; here: their fields and values).
-const TERRAINS: &[&str] = &["wormesh2-prototype-terrain.toml"];
+const TERRAINS: &[&str] = &["wormesh2-prototype-terrain.toml", "slope.toml"];
 
 /// Path files (read by wormesh-control's `Path`; run by wormesh-cli's tests/steer.rs).
 const PATHS: &[&str] = &["waypoints.toml"];
@@ -163,12 +163,17 @@ fn terrain_examples_have_known_fields_with_finite_values() {
         ("stiffness_n_per_mm", 0.01, 1e5),
         ("damping_n_s_per_m", 0.0, 1e6),
         ("slip_scale_mm_s", 1e-6, 100.0),
+        ("angle_deg", 0.0, 45.0),
+        ("uphill_deg", -360.0, 360.0),
     ];
     for file in TERRAINS {
         let table: toml::Table = read(file).parse().unwrap();
         for (key, value) in &table {
             if key == "kind" {
-                assert_eq!(value.as_str(), Some("flat"), "{file}");
+                assert!(
+                    matches!(value.as_str(), Some("flat" | "slope")),
+                    "{file}: kind {value}"
+                );
                 continue;
             }
             let (_, lo, hi) = known

@@ -50,7 +50,23 @@ struct Link<'a> {
 /// An error if `mu` is not a finite number >= 0 or the formation's name holds a control
 /// character.
 pub fn mjcf(f: &Formation, gait: Option<&Gait>, mu: f64) -> Result<String, ExportError> {
+    mjcf_with_gravity(f, gait, mu, [0.0, 0.0, -wormesh_core::GRAVITY])
+}
+
+/// [`mjcf`] with `gravity` m/s^2 in the ground's frame (a slope's frame leans it downhill:
+/// `wormesh_sim::Terrain::gravity`); an error if it is not finite.
+pub fn mjcf_with_gravity(
+    f: &Formation,
+    gait: Option<&Gait>,
+    mu: f64,
+    gravity: [f64; 3],
+) -> Result<String, ExportError> {
     xml::check_name("MJCF", &f.name)?;
+    if !gravity.iter().all(|g| g.is_finite()) {
+        return Err(ExportError::Unsupported(format!(
+            "gravity {gravity:?}: MJCF needs a finite gravity vector"
+        )));
+    }
     if !(mu.is_finite() && mu >= 0.0) {
         return Err(ExportError::Unsupported(format!(
             "ground friction {mu}: MJCF needs a finite friction >= 0"
@@ -90,9 +106,56 @@ pub fn mjcf(f: &Formation, gait: Option<&Gait>, mu: f64) -> Result<String, Expor
             ("timestep", "0.001"),
             ("integrator", "implicitfast"),
             ("cone", "elliptic"),
-            ("gravity", &format!("0 0 {}", fmt(-wormesh_core::GRAVITY))),
+            (
+                "gravity",
+                &format!(
+                    "{} {} {}",
+                    fmt(gravity[0]),
+                    fmt(gravity[1]),
+                    fmt(gravity[2])
+                ),
+            ),
         ],
     );
+    // Light, floor and camera: a rendered frame shows the mesh on a grid, lit from
+    // above, seen obliquely (the camera follows the mesh's centre of mass).
+    x.start("visual", &[]);
+    x.empty(
+        "headlight",
+        &[
+            ("ambient", "0.3 0.3 0.3"),
+            ("diffuse", "0.4 0.4 0.4"),
+            ("specular", "0.1 0.1 0.1"),
+        ],
+    );
+    x.empty("global", &[("offwidth", "1280"), ("offheight", "960")]);
+    x.end("visual");
+    x.start("asset", &[]);
+    x.empty(
+        "texture",
+        &[
+            ("name", "grid"),
+            ("type", "2d"),
+            ("builtin", "checker"),
+            ("rgb1", "0.55 0.58 0.6"),
+            ("rgb2", "0.42 0.45 0.48"),
+            ("mark", "edge"),
+            ("markrgb", "0.45 0.48 0.5"),
+            ("width", "512"),
+            ("height", "512"),
+        ],
+    );
+    x.empty(
+        "material",
+        &[
+            ("name", "floor"),
+            ("texture", "grid"),
+            // One checker square per 100 mm.
+            ("texrepeat", "100 100"),
+            ("reflectance", "0.05"),
+        ],
+    );
+    x.end("asset");
     x.start("default", &[]);
     x.empty(
         "geom",
@@ -117,6 +180,27 @@ pub fn mjcf(f: &Formation, gait: Option<&Gait>, mu: f64) -> Result<String, Expor
             ("contype", "0"),
             ("conaffinity", "1"),
             ("friction", &friction),
+            ("material", "floor"),
+        ],
+    );
+    x.empty(
+        "light",
+        &[
+            ("name", "sun"),
+            ("directional", "true"),
+            ("pos", "0 0 3"),
+            ("dir", "-0.3 -0.2 -1"),
+            ("diffuse", "0.7 0.7 0.7"),
+            ("castshadow", "true"),
+        ],
+    );
+    x.empty(
+        "camera",
+        &[
+            ("name", "iso"),
+            ("mode", "trackcom"),
+            ("pos", "0.9 -0.9 0.8"),
+            ("xyaxes", "0.707 0.707 0 -0.4 0.4 0.825"),
         ],
     );
     cm_body(
@@ -445,6 +529,39 @@ mod tests {
         let f = Formation::imc();
         for mu in [-0.1, f64::NAN, f64::INFINITY] {
             assert!(mjcf(&f, None, mu).is_err());
+        }
+    }
+
+    #[test]
+    fn a_slopes_gravity_is_the_models_and_must_be_finite() {
+        let f = Formation::imc();
+        let option = |xml: &str| {
+            xml.lines()
+                .find(|l| l.trim().starts_with("<option "))
+                .expect("an <option>")
+                .to_string()
+        };
+        let xml = mjcf(&f, None, 0.5).unwrap();
+        assert!(
+            option(&xml).contains(r#"gravity="0 0 -9.81""#),
+            "{}",
+            option(&xml)
+        );
+        let xml = mjcf_with_gravity(&f, None, 0.5, [0.0, -0.5, -1.25]).unwrap();
+        assert!(option(&xml).contains(r#"gravity="0 -0.5 -1.25""#));
+        assert!(mjcf_with_gravity(&f, None, 0.5, [f64::NAN, 0.0, -9.81]).is_err());
+    }
+
+    #[test]
+    fn the_model_has_a_lit_floor_and_a_camera() {
+        let xml = mjcf(&Formation::imc(), None, 0.5).unwrap();
+        for needle in [
+            r#"<material name="floor" texture="grid""#,
+            r#"material="floor""#,
+            r#"<light name="sun" directional="true""#,
+            r#"<camera name="iso" mode="trackcom""#,
+        ] {
+            assert!(xml.contains(needle), "{needle}");
         }
     }
 }

@@ -29,7 +29,7 @@ pub struct MjcfArgs {
     /// Override a gait value: NAME=VALUE.
     #[arg(long = "set", value_name = "NAME=VALUE")]
     pub set: Vec<String>,
-    /// A terrain TOML file (ground friction).
+    /// A terrain TOML file (ground friction; a slope's gravity, in its frame).
     #[arg(long, short = 't')]
     pub terrain: Option<String>,
     /// Target instants per cycle in the targets file.
@@ -75,7 +75,13 @@ pub fn run(cmd: &ExportCommand) -> Result<()> {
                 None => (inputs::formation(a.formation.as_deref())?, None),
             };
             let terrain = inputs::terrain(a.terrain.as_deref())?;
-            let xml = mjcf::mjcf(&formation, gait.as_ref(), terrain.friction(0.0, 0.0))?;
+            let g = terrain.gravity();
+            let xml = mjcf::mjcf_with_gravity(
+                &formation,
+                gait.as_ref(),
+                terrain.friction(0.0, 0.0),
+                [g.x, g.y, g.z],
+            )?;
             write_file(&a.output, &xml)?;
             let targets = match &gait {
                 Some(g) => {

@@ -46,13 +46,16 @@ pub fn drift_velocities(
 }
 
 /// The planar twist (V_X, V_Y, omega) that minimises the dissipation of the contact
-/// model's friction, D = sum_i mu_i N_i |u_i| for Coulomb, u_i = V + omega z x r_i + s_i:
-/// the quasi-static balance of friction forces and moments (a convex problem). The
-/// non-smooth |u| is regularised at a slip scale eps taken down to `eps_min` m/s,
-/// warm-started from `guess`.
+/// model's friction less the power of an external planar load `load` = (F_X, F_Y, M_z)
+/// on the body (gravity's pull along a slope), D - load . nu with D = sum_i mu_i N_i
+/// |u_i| for Coulomb, u_i = V + omega z x r_i + s_i: the quasi-static balance of the
+/// friction forces and moments with the load (a convex problem, bounded while the load
+/// is within what friction holds). The non-smooth |u| is regularised at a slip scale
+/// eps taken down to `eps_min` m/s, warm-started from `guess`.
 pub fn min_dissipation(
     law: &dyn ContactModel,
     contacts: &[FrictionContact],
+    load: Vector3<f64>,
     guess: Vector3<f64>,
     eps_min: f64,
 ) -> Option<(Vector3<f64>, f64)> {
@@ -66,13 +69,14 @@ pub fn min_dissipation(
         loaded
             .iter()
             .map(|c| law.dissipation(c.element, c.load, c.slip(nu), eps))
-            .sum()
+            .sum::<f64>()
+            - load.dot(nu)
     };
     let newton =
         |mut nu: Vector3<f64>, eps: f64, max_iter: usize| -> Option<(Vector3<f64>, bool)> {
             let mut c0 = cost(&nu, eps);
             for _ in 0..max_iter {
-                let mut grad = Vector3::zeros();
+                let mut grad = -load;
                 let mut hess = Matrix3::zeros();
                 for c in &loaded {
                     let (force, jacobian) = law.tangential(c.element, c.load, c.slip(&nu), eps);
@@ -122,7 +126,7 @@ pub fn min_dissipation(
     }
     nu.iter()
         .all(|v| v.is_finite())
-        .then(|| (nu, cost(&nu, 0.0)))
+        .then(|| (nu, cost(&nu, 0.0) + load.dot(&nu)))
 }
 
 /// Adds B^T g and B^T h B to `grad` and `hess`, B = d u / d nu = [[1, 0, -r_y], [0, 1,
@@ -184,7 +188,7 @@ mod tests {
             &[(0.0, 0.1), (0.0, -0.1)],
             &[(0.01, 0.0), (-0.01, 0.0)],
         );
-        let (nu, _) = min_dissipation(&law, &c, Vector3::zeros(), 1e-12).unwrap();
+        let (nu, _) = min_dissipation(&law, &c, Vector3::zeros(), Vector3::zeros(), 1e-12).unwrap();
         // Opposite drifts at +-y: a pure rotation cancels both exactly (omega = 0.1).
         assert!(
             nu[0].abs() < 1e-9 && nu[1].abs() < 1e-9 && (nu[2] - 0.1).abs() < 1e-6,
@@ -196,7 +200,7 @@ mod tests {
             &[(0.0, 0.0), (0.1, 0.0), (-0.1, 0.0)],
             &[(0.002, 0.0), (0.0, 0.0), (0.0, 0.0)],
         );
-        let (nu, _) = min_dissipation(&law, &c, Vector3::zeros(), 1e-12).unwrap();
+        let (nu, _) = min_dissipation(&law, &c, Vector3::zeros(), Vector3::zeros(), 1e-12).unwrap();
         assert!((nu[0] + 0.002).abs() < 1e-9 && nu[1].abs() < 1e-9, "{nu}");
     }
 }

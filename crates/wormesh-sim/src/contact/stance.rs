@@ -4,7 +4,6 @@
 use super::Element;
 use crate::terrain::Terrain;
 use nalgebra::{Matrix3, Rotation3, Vector3};
-use wormesh_core::GRAVITY;
 
 /// Orientation of the body: heading theta about Z, then pitch about y, then roll about x
 /// (R = Rz(theta) Ry(pitch) Rx(roll)).
@@ -244,7 +243,9 @@ pub fn stand_with_rates(
     guess: Option<(f64, f64, f64)>,
 ) -> Option<(Stance, Vector3<f64>)> {
     let law = terrain.contact();
-    let weight = body.mass * GRAVITY;
+    // Gravity's part normal to the ground (all of it on level ground; m g cos a on a
+    // slope, whose pull along it the friction balance carries).
+    let weight = -body.mass * terrain.gravity().z;
     let points = body.points;
     let pot = Potential {
         terrain,
@@ -341,6 +342,7 @@ pub fn stand_with_rates(
 mod tests {
     use super::*;
     use crate::terrain::TerrainSpec;
+    use wormesh_core::GRAVITY;
 
     #[test]
     fn analytic_hessian_matches_finite_differences() {

@@ -10,7 +10,9 @@ mod spec;
 pub use spec::TerrainSpec;
 
 use crate::contact::ContactModel;
+use nalgebra::Vector3;
 use std::fmt::Debug;
+use wormesh_core::GRAVITY;
 
 /// The ground's shape.
 pub trait Ground: Send + Sync + Debug {
@@ -41,13 +43,25 @@ impl Ground for Flat {
     }
 }
 
-/// What an engine needs of the ground: geometry, friction, contact law.
+/// A plane slope: its angle to the horizontal and the uphill direction in its plane.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Slope {
+    /// Angle to the horizontal, rad.
+    pub angle: f64,
+    /// Uphill direction in the slope's plane, from +X_g counter-clockwise, rad.
+    pub uphill: f64,
+}
+
+/// What an engine needs of the ground: geometry, friction, contact law, and gravity in
+/// the terrain's frame (on a slope the frame lies in the slope's plane, so the ground
+/// is z = 0 and gravity leans downhill: exact for a plane).
 #[derive(Debug)]
 pub struct Terrain {
     ground: Box<dyn Ground>,
     friction: f64,
     contact: Box<dyn ContactModel>,
     slip_scale: f64,
+    slope: Option<Slope>,
 }
 
 impl Terrain {
@@ -64,12 +78,52 @@ impl Terrain {
             friction,
             contact,
             slip_scale,
+            slope: None,
+        }
+    }
+
+    /// The same ground laid on a plane `slope` (its own frame: the ground's z = 0 is the
+    /// slope's plane).
+    pub fn on_slope(self, slope: Slope) -> Self {
+        Self {
+            slope: Some(slope),
+            ..self
+        }
+    }
+
+    /// The slope, if the ground is laid on one.
+    pub fn slope(&self) -> Option<Slope> {
+        self.slope
+    }
+
+    /// Gravity in the terrain's frame, m/s^2: (0, 0, -g) on level ground; on a slope of
+    /// angle a with uphill direction u, g (-sin a cos u, -sin a sin u, -cos a).
+    pub fn gravity(&self) -> Vector3<f64> {
+        match self.slope {
+            None => Vector3::new(0.0, 0.0, -GRAVITY),
+            Some(s) => {
+                let (sa, ca) = s.angle.sin_cos();
+                let (su, cu) = s.uphill.sin_cos();
+                GRAVITY * Vector3::new(-sa * cu, -sa * su, -ca)
+            }
         }
     }
 
     /// A name for reports.
     pub fn name(&self) -> String {
-        format!("{} (mu = {})", self.ground.name(), self.friction)
+        match self.slope {
+            None => format!("{} (mu = {})", self.ground.name(), self.friction),
+            Some(s) => {
+                // Degrees as written (no 29.999999999999996 from the round trip).
+                let deg = |r: f64| (r.to_degrees() * 1e9).round() / 1e9;
+                format!(
+                    "slope of {} deg, uphill towards {} deg (mu = {})",
+                    deg(s.angle),
+                    deg(s.uphill),
+                    self.friction
+                )
+            }
+        }
     }
 
     /// Ground height at (x, y), m.

@@ -26,7 +26,7 @@ use mesh::Mesh;
 use rapier3d_f64::prelude::*;
 use wormesh_core::gait::JointTargets;
 use wormesh_core::schedule::{GaitSchedule, Segment};
-use wormesh_core::{Formation, GRAVITY};
+use wormesh_core::Formation;
 
 /// Settings of the joint-level engine.
 #[derive(Debug, Clone, PartialEq)]
@@ -177,8 +177,10 @@ impl<'a> Rapier<'a> {
             .contact()
             .linear_spring()
             .ok_or_else(|| unsupported("a spring-damper contact model (rapier's soft contacts)"))?;
+        // On a slope, the world is the slope's frame: ground z = 0, gravity leaning downhill.
+        let g = terrain.gravity();
         let mut world = PhysicsWorld {
-            gravity: Vector::new(0.0, 0.0, -GRAVITY),
+            gravity: Vector::new(g.x, g.y, g.z),
             ..PhysicsWorld::default()
         };
         let p = &mut world.integration_parameters;

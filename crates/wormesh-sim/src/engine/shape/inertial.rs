@@ -18,7 +18,7 @@ use crate::terrain::Terrain;
 use nalgebra::{Matrix3, Matrix6, Rotation3, UnitQuaternion, Vector3, Vector6};
 use wormesh_core::kinematics::Pose2;
 use wormesh_core::schedule::GaitSchedule;
-use wormesh_core::{Formation, GRAVITY};
+use wormesh_core::Formation;
 
 /// The shape engine's inertial mode.
 pub struct Inertial<'a> {
@@ -111,7 +111,7 @@ impl Engine for Inertial<'_> {
         let inertia = r * sample.inertia * r.transpose();
         let h = r * sample.internal_momentum;
         // Generalised force Q and its derivative in (v, omega).
-        let mut force = Vector3::new(0.0, 0.0, -GRAVITY * m);
+        let mut force = terrain.gravity() * m;
         let mut torque = -self.omega.cross(&(inertia * self.omega + h))
             - r * sample.inertia_rate * r.transpose() * self.omega
             - r * sample.internal_momentum_rate;

@@ -61,6 +61,23 @@ impl Engine for QuasiStatic<'_> {
     }
 
     fn start(&mut self, schedule: &dyn GaitSchedule, _dt: f64) -> Result<(), SimError> {
+        // Friction holds the whole mesh against at most mu m g cos a: a steeper slope
+        // slides it away, which no quasi-static step can follow.
+        let terrain = self.body.terrain;
+        if let (Some(slope), Some(mu)) = (terrain.slope(), terrain.uniform_friction()) {
+            if slope.angle.tan() >= mu {
+                return Err(SimError::Config {
+                    field: "terrain".into(),
+                    value: terrain.name(),
+                    allowed: format!(
+                        "a slope that friction holds: tan(angle) < mu = {mu} (angle < {:.2} \
+                         deg) for the quasi-static mode; on a steeper one the mesh slides \
+                         (--engine shape-inertial or rapier follow it)",
+                        mu.atan().to_degrees()
+                    ),
+                });
+            }
+        }
         let s = self.body.initial_stance(schedule)?;
         self.stance = (s.z, s.roll, s.pitch);
         Ok(())
@@ -129,7 +146,10 @@ impl Engine for QuasiStatic<'_> {
             })
             .collect();
         let law = terrain.contact();
-        let (nu, _) = min_dissipation(law, &contacts, self.twist, self.eps_min)
+        // Gravity's pull along a slope, at the centre of mass.
+        let g = terrain.gravity();
+        let pull = Vector3::new(g.x, g.y, 0.0) * models.mass();
+        let (nu, _) = min_dissipation(law, &contacts, pull, self.twist, self.eps_min)
             .ok_or_else(|| SimError::unstable(t_mid, "no friction balance (no loaded contact)"))?;
         let slips: Vec<f64> = contacts.iter().map(|c| c.slip(&nu).norm()).collect();
         stats.record(&s.normals, &slips, nu[0].hypot(nu[1]), s.max_depth);
