@@ -290,15 +290,22 @@ mod tests {
     use crate::Loopback;
     use wormesh_control::{HeadingMode, Path, VelocityTable};
 
-    fn pilot(f: &Formation) -> Pilot {
-        Pilot::new(
+    /// A run to a goal 300 mm away with a pose timeout of `timeout` s.
+    fn job(f: &Formation, timeout: f64) -> RobotFollow<'_> {
+        let pilot = Pilot::new(
             f,
             VelocityTable::builtin().unwrap(),
             Path::to_goal([0.3, 0.0], None).unwrap(),
             HeadingMode::Free,
             0.1,
         )
-        .unwrap()
+        .unwrap();
+        RobotFollow {
+            formation: f,
+            pilot,
+            pose_timeout: timeout,
+            max_cycles: 10,
+        }
     }
 
     /// A reader that gives `lines`, then stays open without a word for `then`.
@@ -330,12 +337,7 @@ mod tests {
     #[test]
     fn a_silent_source_halts_the_mesh_after_the_timeout() {
         let f = Formation::imc();
-        let job = RobotFollow {
-            formation: &f,
-            pilot: pilot(&f),
-            pose_timeout: 0.2,
-            max_cycles: 10,
-        };
+        let job = job(&f, 0.2);
         let mut bus = Loopback::default();
         let mut src = source("0 0 0 0\n0.05 0 0 0\n", Duration::from_secs(5));
         let mut sent = Vec::new();
@@ -362,12 +364,7 @@ mod tests {
     #[test]
     fn bad_poses_are_counted_and_do_not_feed_the_watchdog() {
         let f = Formation::imc();
-        let job = RobotFollow {
-            formation: &f,
-            pilot: pilot(&f),
-            pose_timeout: 0.2,
-            max_cycles: 10,
-        };
+        let job = job(&f, 0.2);
         let mut bus = Loopback::default();
         // One good pose, then garbage only: the silence still counts from the good one.
         let mut text = String::from("0 0 0 0\n");
@@ -393,12 +390,7 @@ mod tests {
     #[test]
     fn no_first_pose_means_the_robot_is_never_started() {
         let f = Formation::imc();
-        let job = RobotFollow {
-            formation: &f,
-            pilot: pilot(&f),
-            pose_timeout: 0.1,
-            max_cycles: 10,
-        };
+        let job = job(&f, 0.1);
         let mut bus = Loopback::default();
         let mut src = source("", Duration::from_secs(5));
         let e = job
