@@ -1,6 +1,7 @@
 //! Options shared by the commands: the gait, the formation, the engine.
 
 use anyhow::{bail, Result};
+use std::path::PathBuf;
 use wormesh_core::{Formation, Gait};
 use wormesh_sim::EngineConfig;
 use wormesh_study::{inputs, Source};
@@ -121,6 +122,35 @@ impl EngineArgs {
             EngineName::Rapier => "rapier",
             EngineName::RapierFirmware => "rapier-firmware",
             EngineName::Kinematics => "kinematics",
+        }
+    }
+}
+
+/// Options of `wormesh sweep merge` and `wormesh optimise merge`.
+#[derive(Debug, clap::Args)]
+pub struct MergeArgs {
+    /// The folder holding the shards (shard-K-of-N/): the sharded run's `--out`.
+    #[arg(value_name = "DIR")]
+    pub dir: PathBuf,
+    /// Where the merged files and run.json go [default: DIR].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Replace the results of another run in the output directory.
+    #[arg(long)]
+    pub force: bool,
+    /// Print one JSON object instead of the text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+impl MergeArgs {
+    /// The merge they ask for.
+    pub fn merge(&self) -> wormesh_study::shard::Merge {
+        wormesh_study::shard::Merge {
+            dir: self.dir.clone(),
+            out: self.out.clone().unwrap_or_else(|| self.dir.clone()),
+            force: self.force,
+            provenance: wormesh_export::summary::Provenance::of_this_process(),
         }
     }
 }

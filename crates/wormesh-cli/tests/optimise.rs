@@ -1,5 +1,7 @@
 //! `wormesh optimise`: CMA-ES finds the best gait a fine sweep finds, writes it as a gait
-//! TOML that `--gait` takes, goes on from a rerun, and checks its bounds before any work.
+//! TOML that `--gait` takes, goes on from a rerun, confirms its optimum on a second
+//! engine, runs as independent restarts merged into the best, and checks its bounds
+//! before any work.
 
 mod common;
 use common::*;
@@ -16,6 +18,8 @@ fn along(budget: &str, out: &str) -> Vec<String> {
         "speed-along=90",
         "--evaluations",
         budget,
+        "--confirm-engine",
+        "none",
         "--out",
         out,
     ]
@@ -154,6 +158,26 @@ fn optimise_bounds_and_settings_are_checked_before_any_work() {
             &["--param", "beta=0..pi", "--cycles", "0"],
             &["--cycles", "(0, 10000]"],
         ),
+        (
+            &["--param", "beta=0..pi", "--confirm-engine", "kinematics"],
+            &["--confirm-engine kinematics", "the search's engine"],
+        ),
+        (
+            &["--param", "beta=0..pi", "--confirm-engine", "mujoco"],
+            &[
+                "--confirm-engine mujoco",
+                "allowed kinematics, shape",
+                "none",
+            ],
+        ),
+        (
+            &["--param", "beta=0..pi", "--shard", "3/2"],
+            &["--shard 3/2: K", "1..=2"],
+        ),
+        (
+            &["--param", "beta=0..pi", "--shard", "1/0"],
+            &["--shard 1/0: N", "1..=10000"],
+        ),
     ] {
         let err = run(extra);
         for want in wants {
@@ -162,4 +186,143 @@ fn optimise_bounds_and_settings_are_checked_before_any_work() {
         assert!(!err.contains("panicked"), "{err}");
     }
     assert!(!dir.join("o").exists());
+}
+
+#[test]
+fn the_optimum_is_confirmed_on_rapier_as_simulate_runs_it() {
+    let dir = scratch("optimise-confirm");
+    // On the kinematic model, so the second engine is rapier by default; one cycle each.
+    let base = along("24", "o");
+    let mut args = strs(&base);
+    args.truncate(args.len() - 4);
+    args.extend(["--cycles", "1", "--out", "o"]);
+    let out = wormesh(&dir, &args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let (text, err) = (
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr),
+    );
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("o/summary.json")).unwrap())
+            .unwrap();
+    let c = &v["confirmation"];
+    assert_eq!(v["confirm_engine"], "rapier");
+    assert_eq!(c["engine"], "rapier");
+    let (first, second) = (num(&v, "best_value"), num(c, "value"));
+    assert_eq!(num(c, "search_value"), first);
+    assert_eq!(num(c, "tolerance"), 0.25);
+    let rel = num(c, "relative_difference");
+    assert!(
+        (rel - (second - first).abs() / first.abs()).abs() < 1e-12,
+        "{c}"
+    );
+    let confirmed = c["confirmed"].as_bool().unwrap();
+    assert_eq!(confirmed, rel <= 0.25, "{c}");
+    assert_eq!(v["confirmed"], c["confirmed"]);
+    // The text says so; an unconfirmed optimum warns on both streams.
+    if confirmed {
+        assert!(
+            text.contains("confirmed on rapier: ") && !err.contains("warning"),
+            "{text}"
+        );
+    } else {
+        assert!(text.contains("warning: not confirmed on rapier"), "{text}");
+        assert!(err.contains("warning: not confirmed on rapier"), "{err}");
+    }
+    // The best gait simulated on rapier moves as the confirmation measured.
+    let s = json(
+        &dir,
+        &[
+            "simulate",
+            "--gait",
+            "o/best.toml",
+            "--engine",
+            "rapier",
+            "--cycles",
+            "1",
+            "--out",
+            "s",
+            "--json",
+        ],
+    );
+    for key in ["v_x_mm_s", "v_y_mm_s"] {
+        assert!(
+            (num(&s, key) - num(c, key)).abs() < 1e-9,
+            "{key}: {s} vs {c}"
+        );
+    }
+    assert!((second - num(c, "v_y_mm_s")).abs() < 1e-9, "{c}");
+}
+
+#[test]
+fn a_two_shard_optimisation_merged_is_the_better_of_its_restarts() {
+    let dir = scratch("optimise-shards");
+    let restart = |shard: &str, out: &str, extra: &[&str]| -> serde_json::Value {
+        let base = along("30", out);
+        let mut a = strs(&base);
+        a.extend(["--param", "A_h=0..pi/30", "--shard", shard, "--json"]);
+        a.extend_from_slice(extra);
+        json(&dir, &a)
+    };
+    let one = restart("1/2", "r", &[]);
+    // Shard 1 is the un-sharded search with the same seed.
+    let base = along("30", "u");
+    let mut plain = strs(&base);
+    plain.extend(["--param", "A_h=0..pi/30"]);
+    assert!(wormesh(&dir, &plain).status.success());
+    let read = |p: &str| std::fs::read(dir.join(p)).unwrap();
+    assert_eq!(
+        read("r/shard-1-of-2/evaluations.csv"),
+        read("u/evaluations.csv")
+    );
+    // Only one of two: refused, naming the missing one.
+    let err = failure(&dir, &["optimise", "merge", "r"]);
+    assert!(err.contains("1 of 2 shards missing (2/2)"), "{err}");
+    let two = restart("2/2", "r", &[]);
+    assert_eq!(one["seed"], two["seed"]);
+    assert_ne!(one["restart_seed"], two["restart_seed"]);
+    let m = json(&dir, &["optimise", "merge", "r", "--json"]);
+    let (b1, b2) = (num(&one, "best_value"), num(&two, "best_value"));
+    let winner = if b1 >= b2 { 1 } else { 2 };
+    assert_eq!(num(&m, "best_value"), b1.max(b2));
+    assert_eq!(m["best_restart"], format!("{winner}/2"));
+    assert_eq!(
+        read("r/best.toml"),
+        read(&format!("r/shard-{winner}-of-2/best.toml"))
+    );
+    let listed = m["restarts"].as_array().unwrap();
+    assert_eq!(listed.len(), 2);
+    assert_eq!(listed[0]["best_value"], one["best_value"]);
+    assert_eq!(listed[1]["best_value"], two["best_value"]);
+    assert_eq!(listed[1]["seed"], two["restart_seed"]);
+    let lines = |p: &str| String::from_utf8(read(p)).unwrap().lines().count();
+    assert_eq!(
+        lines("r/evaluations.csv"),
+        lines("r/shard-1-of-2/evaluations.csv") + lines("r/shard-2-of-2/evaluations.csv") - 1
+    );
+    assert!(String::from_utf8(read("r/history.csv"))
+        .unwrap()
+        .starts_with("restart,generation,"));
+    assert_png_plot(&dir.join("r/history.png"));
+    // The merged best gait runs as its restart measured it.
+    let p = json(&dir, &["predict", "--gait", "r/best.toml", "--json"]);
+    assert!((num(&p, "v_y_mm_s") - b1.max(b2)).abs() < 1e-6, "{p}");
+    // A shard made with other settings is refused, naming the setting.
+    restart("1/2", "x", &[]);
+    restart("2/2", "x", &["--cycles", "2"]);
+    let err = failure(&dir, &["optimise", "merge", "x"]);
+    assert!(
+        err.contains("shard 2/2 was made with other settings") && err.contains("cycles"),
+        "{err}"
+    );
+    // A sweep's merge does not take an optimisation's shards.
+    let err = failure(&dir, &["sweep", "merge", "r", "--out", "y"]);
+    assert!(
+        err.contains("is not the record of sweep shard 1/2"),
+        "{err}"
+    );
 }

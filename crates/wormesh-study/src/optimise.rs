@@ -25,6 +25,7 @@
 use crate::error::StudyError;
 use crate::outputs::{Rerun, RunFolder, Status};
 use crate::progress::{Cancel, Progress};
+use crate::shard::{shard_runs, Merge, Shard};
 use crate::source::{run, Source};
 use crate::sweep::{self, base_and_friction, gait_at, value_text};
 use cmaes::{CMAESOptions, DVector, Mode};
@@ -39,6 +40,8 @@ use wormesh_core::Formation;
 use wormesh_export::mm;
 use wormesh_export::plot::{self, LinePlot, Plot, Series};
 use wormesh_export::summary::{FormationRecord, Provenance};
+use wormesh_sim::engine::rapier::Drive;
+use wormesh_sim::EngineConfig;
 
 /// Most evaluations of one search.
 pub const MAX_EVALUATIONS: usize = 1_000_000;
@@ -298,8 +301,12 @@ pub struct Optimise {
     pub evaluations: usize,
     /// Candidates per generation (None: CMA-ES's default).
     pub population: Option<usize>,
-    /// The search's seed.
+    /// The search's seed (a shard's restart derives its own, [`restart_seed`]).
     pub seed: u64,
+    /// The engine that re-simulates the best gait to confirm it (None: not confirmed).
+    pub confirm: Option<Source>,
+    /// Run only this restart, into its own folder inside `out` (None: one search).
+    pub shard: Option<Shard>,
     /// Output folder.
     pub out: PathBuf,
     /// Replace a folder that holds another run.
@@ -367,8 +374,41 @@ impl Optimise {
                 "`--objective slip` needs an engine: the kinematic model has no slip".into(),
             ));
         }
+        if let Some(c) = &self.confirm {
+            if c.name() == self.source.name() {
+                return Err(StudyError::Invalid(format!(
+                    "`--confirm-engine {}` is the search's engine: choose another engine, or none",
+                    c.name()
+                )));
+            }
+            if self.objective == Objective::Slip && c.engine().is_none() {
+                return Err(StudyError::Invalid(
+                    "`--objective slip --confirm-engine kinematics`: the kinematic model has no slip; choose an engine, or none".into(),
+                ));
+            }
+        }
         Ok(())
     }
+
+    /// The folder it writes into: `out`, or a shard's `out/shard-K-of-N`.
+    pub fn folder(&self) -> PathBuf {
+        match self.shard {
+            Some(s) => self.out.join(s.folder()),
+            None => self.out.clone(),
+        }
+    }
+
+    /// The seed of its search: `seed`, or its shard's [`restart_seed`].
+    pub fn search_seed(&self) -> u64 {
+        self.shard.map_or(self.seed, |s| restart_seed(self.seed, s))
+    }
+}
+
+/// The seed of shard `shard`'s restart of a search seeded `seed`:
+/// `seed + (K - 1) * 0x9E3779B97F4A7C15` (wrapping; SplitMix64's increment), so that
+/// shard 1 is the un-sharded search and every shard's seed depends only on `seed` and K.
+pub fn restart_seed(seed: u64, shard: Shard) -> u64 {
+    seed.wrapping_add((shard.index() as u64 - 1).wrapping_mul(0x9E37_79B9_7F4A_7C15))
 }
 
 /// A finished (or interrupted) optimisation.
@@ -390,8 +430,28 @@ pub struct Optimised {
     pub interrupted: bool,
     /// The best gait's TOML file (None if none was evaluated).
     pub best_gait: Option<PathBuf>,
+    /// The best gait on the second engine (None: not asked for, none evaluated, or
+    /// interrupted).
+    pub confirmation: Option<Confirmation>,
     /// The output folder.
     pub out: PathBuf,
+}
+
+/// The columns of history.csv.
+const HISTORY_COLUMNS: [&str; 5] = [
+    "generation",
+    "evaluations",
+    "best",
+    "generation_best",
+    "sigma",
+];
+
+/// The header of evaluations.csv of a search over the parameters `names`.
+fn evaluations_header<'a>(names: impl Iterator<Item = &'a str>) -> Vec<String> {
+    let mut header: Vec<String> = vec!["evaluation".into(), "generation".into()];
+    header.extend(names.map(String::from));
+    header.extend(COLUMNS.iter().map(|c| c.to_string()));
+    header
 }
 
 /// The result columns of evaluations.csv after the parameters.
@@ -405,6 +465,211 @@ const COLUMNS: [&str; 7] = [
     "status",
 ];
 
+/// The relative difference within which the second engine confirms an optimum.
+pub const CONFIRM_TOLERANCE: f64 = 0.25;
+
+/// How far `second` is from `first`, relative to `first`: |second - first| / |first| (0
+/// when they are equal, infinite when only `first` is 0). Within [`CONFIRM_TOLERANCE`],
+/// a signed value keeps its sign: a speed along a direction confirmed is not one the other
+/// way.
+pub fn relative_difference(first: f64, second: f64) -> f64 {
+    let d = (second - first).abs();
+    if d == 0.0 {
+        0.0
+    } else {
+        d / first.abs()
+    }
+}
+
+/// The engine that confirms an optimum found on `source`: rapier (servo drive) for the
+/// kinematic model and the shape engines, the shape engine for the rapier engines.
+pub fn second_engine(source: &Source) -> Source {
+    match source.engine() {
+        Some(EngineConfig::Rapier(_)) => Source::Engine(EngineConfig::default()),
+        _ => Source::Engine(EngineConfig::rapier(Drive::Servo)),
+    }
+}
+
+/// Parses `--confirm-engine`: an engine's name, `none` (no confirmation, None), or
+/// [`second_engine`] of `search` when not given.
+pub fn parse_confirm(name: Option<&str>, search: &Source) -> Result<Option<Source>, StudyError> {
+    match name.map(str::trim) {
+        None => Ok(Some(second_engine(search))),
+        Some("none") => Ok(None),
+        Some(n) => Source::parse(n).map(Some).map_err(|_| {
+            StudyError::Invalid(format!(
+                "`--confirm-engine {n}` is unknown: allowed {}, none",
+                crate::SOURCE_NAMES.join(", ")
+            ))
+        }),
+    }
+}
+
+/// What one run of a gait measured: the objective's value and the motion, as
+/// evaluations.csv's columns.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Measured {
+    /// The objective's value.
+    pub value: f64,
+    /// v_x, gait frame, mm/s.
+    pub v_x_mm_s: f64,
+    /// v_y, gait frame, mm/s.
+    pub v_y_mm_s: f64,
+    /// Speed, mm/s.
+    pub speed_mm_s: f64,
+    /// Heading change per cycle, deg.
+    pub heading_deg_per_cycle: f64,
+    /// Contact slip over the body speed (engines only).
+    pub slip: Option<f64>,
+}
+
+impl Measured {
+    /// Its cells of evaluations.csv ([`COLUMNS`], status `ok`).
+    fn cells(&self) -> Vec<String> {
+        let mut row = vec![format!("{:.9}", self.value)];
+        for v in [
+            self.v_x_mm_s,
+            self.v_y_mm_s,
+            self.speed_mm_s,
+            self.heading_deg_per_cycle,
+        ] {
+            row.push(format!("{v:.6}"));
+        }
+        row.push(self.slip.map(|s| format!("{s:.6}")).unwrap_or_default());
+        row.push("ok".into());
+        row
+    }
+
+    /// Its fields as JSON.
+    fn json(&self) -> serde_json::Value {
+        json!({
+            "value": self.value,
+            "v_x_mm_s": self.v_x_mm_s,
+            "v_y_mm_s": self.v_y_mm_s,
+            "speed_mm_s": self.speed_mm_s,
+            "heading_deg_per_cycle": self.heading_deg_per_cycle,
+            "slip": self.slip,
+        })
+    }
+}
+
+/// The optimised parameters' names with their values `x` and texts (as recorded, and set
+/// in a gait by the text), for [`gait_at`].
+fn named<'a>(bounds: &'a [Bound], x: &[f64], texts: &'a [String]) -> Vec<(&'a str, f64, &'a str)> {
+    bounds
+        .iter()
+        .zip(x.iter().zip(texts))
+        .map(|(b, (&v, t))| (b.name.as_str(), t.parse().unwrap_or(v), t.as_str()))
+        .collect()
+}
+
+/// Runs the gait of `values` (on `base`, `friction`) through `source` as `job` runs its
+/// candidates, and measures it; errors name `what`.
+fn measure(
+    job: &Optimise,
+    base: &wormesh_core::GaitSpec,
+    friction: Option<f64>,
+    values: &[(&str, f64, &str)],
+    source: &Source,
+    what: &str,
+) -> Result<Measured, StudyError> {
+    let (gait, terrain) = gait_at(&job.formation, base, friction, values, what)?;
+    let skip = if job.cycles >= 2.0 { 1 } else { 0 };
+    let o = run(
+        &job.formation,
+        &gait,
+        &terrain,
+        source,
+        &NoSlip,
+        job.cycles,
+        skip,
+    )?;
+    let value = job
+        .objective
+        .value(&o, gait.period())
+        .ok_or_else(|| StudyError::Invalid("no value of the objective".into()))?;
+    Ok(Measured {
+        value,
+        v_x_mm_s: mm(o.v[0]),
+        v_y_mm_s: mm(o.v[1]),
+        speed_mm_s: mm(o.speed()),
+        heading_deg_per_cycle: o.heading_per_cycle.to_degrees() + 0.0,
+        slip: o.slip,
+    })
+}
+
+/// The best gait re-simulated on a second engine.
+#[derive(Debug, Clone)]
+pub struct Confirmation {
+    /// The second engine.
+    pub source: Source,
+    /// The search's value of the best gait.
+    pub first: f64,
+    /// What the second engine measured, or why its run failed.
+    pub measured: Result<Measured, String>,
+    /// Whether the second engine's value is within [`CONFIRM_TOLERANCE`] of the first
+    /// ([`relative_difference`]); false when its run failed.
+    pub confirmed: bool,
+}
+
+impl Confirmation {
+    /// The relative difference of the second engine's value (None when its run failed).
+    pub fn relative_difference(&self) -> Option<f64> {
+        self.measured
+            .as_ref()
+            .ok()
+            .map(|m| relative_difference(self.first, m.value))
+    }
+
+    /// Its record in summary.json.
+    fn json(&self) -> serde_json::Value {
+        let mut v = match &self.measured {
+            Ok(m) => m.json(),
+            Err(_) => json!({}),
+        };
+        if let serde_json::Value::Object(map) = &mut v {
+            map.insert("engine".into(), json!(self.source.name()));
+            map.insert("search_value".into(), json!(self.first));
+            map.insert(
+                "relative_difference".into(),
+                json!(self.relative_difference().filter(|r| r.is_finite())),
+            );
+            map.insert("tolerance".into(), json!(CONFIRM_TOLERANCE));
+            map.insert("confirmed".into(), json!(self.confirmed));
+            map.insert("error".into(), json!(self.measured.as_ref().err()));
+        }
+        v
+    }
+
+    /// A line saying whether it confirms the optimum (a warning when it does not).
+    pub fn line(&self) -> String {
+        let name = self.source.name();
+        match &self.measured {
+            Ok(m) => {
+                let off = self
+                    .relative_difference()
+                    .map_or("".into(), |r| format!("{:.1} %", 100.0 * r));
+                if self.confirmed {
+                    format!(
+                        "confirmed on {name}: {:.6} against {:.6} ({off} off, within {:.0} %)",
+                        m.value,
+                        self.first,
+                        100.0 * CONFIRM_TOLERANCE
+                    )
+                } else {
+                    format!(
+                        "warning: not confirmed on {name}: {:.6} against {:.6} ({off} off, more than {:.0} %): the optimum may exploit an artefact of the search's engine",
+                        m.value,
+                        self.first,
+                        100.0 * CONFIRM_TOLERANCE
+                    )
+                }
+            }
+            Err(e) => format!("warning: not confirmed on {name}: its run failed: {e}"),
+        }
+    }
+}
+
 /// Runs `job` into its folder: evaluations.csv (every candidate), history.csv and
 /// history.png / .svg (the convergence), best.toml (the best gait, for `--gait`),
 /// summary.json and run.json. A rerun with the same settings resumes (see the module);
@@ -416,8 +681,10 @@ pub fn optimise(
 ) -> Result<Optimised, StudyError> {
     job.check()?;
     let (base, friction) = base_and_friction(&job.gait, &job.fixed)?;
-    if let Some(engine) = job.source.engine() {
-        engine.check(&job.formation)?;
+    for source in std::iter::once(&job.source).chain(&job.confirm) {
+        if let Some(engine) = source.engine() {
+            engine.check(&job.formation)?;
+        }
     }
     // Every corner of the box must be a valid gait before anything runs.
     let d = job.bounds.len();
@@ -439,7 +706,7 @@ pub fn optimise(
             .collect();
         gait_at(&job.formation, &base, friction, &at, "the bounds' corner")?;
     }
-    let settings = json!({
+    let mut settings = json!({
         "base_gait": sweep::base_record(&base, &job.formation),
         "fixed": job.fixed,
         "bounds": job.bounds.iter().map(|b| json!({"name": b.name, "lo": b.lo, "hi": b.hi})).collect::<Vec<_>>(),
@@ -450,18 +717,23 @@ pub fn optimise(
         "population": job.population,
         "seed": job.seed,
     });
+    if let (Some(s), serde_json::Value::Object(map)) = (job.shard, &mut settings) {
+        map.insert(
+            "shard".into(),
+            json!({ "index": s.index(), "count": s.count(), "seed": job.search_seed() }),
+        );
+    }
+    let out = job.folder();
     let mut folder = RunFolder::claim(
-        &job.out,
+        &out,
         "optimise",
         settings,
         job.provenance.clone(),
         Rerun::Resume,
         job.force,
     )?;
-    let csv_path = job.out.join("evaluations.csv");
-    let mut header: Vec<String> = vec!["evaluation".into(), "generation".into()];
-    header.extend(job.bounds.iter().map(|b| b.name.clone()));
-    header.extend(COLUMNS.iter().map(|c| c.to_string()));
+    let csv_path = out.join("evaluations.csv");
+    let header = evaluations_header(job.bounds.iter().map(|b| b.name.as_str()));
     // The evaluations of an earlier run with the same settings (a torn last row dropped),
     // kept in the file and taken by their values.
     let mut kept = BTreeMap::new();
@@ -495,7 +767,6 @@ pub fn optimise(
     let used: Mutex<Vec<Vec<String>>> = Mutex::new(Vec::new());
     let error: Mutex<Option<StudyError>> = Mutex::new(None);
     let best = Mutex::new(f64::NEG_INFINITY);
-    let skip = if job.cycles >= 2.0 { 1 } else { 0 };
     let objective_index = 2 + d;
     let evaluate = |g: usize, x: &[f64]| -> Option<f64> {
         let texts: Vec<String> = x.iter().map(|&v| value_text(v)).collect();
@@ -506,52 +777,14 @@ pub fn optimise(
             if cancel.is_cancelled() {
                 return None;
             }
-            let values: Vec<(&str, f64, &str)> = job
-                .bounds
-                .iter()
-                .zip(x.iter().zip(&texts))
-                // The value as recorded (and set in a gait by its text).
-                .map(|(b, (&v, t))| (b.name.as_str(), t.parse().unwrap_or(v), t.as_str()))
-                .collect();
+            let values = named(&job.bounds, x, &texts);
             let mut row = vec![
                 made.fetch_add(1, Ordering::SeqCst).to_string(),
                 g.to_string(),
             ];
             row.extend(texts.iter().cloned());
-            let outcome = gait_at(&job.formation, &base, friction, &values, "candidate").and_then(
-                |(gait, terrain)| {
-                    let o = run(
-                        &job.formation,
-                        &gait,
-                        &terrain,
-                        &job.source,
-                        &NoSlip,
-                        job.cycles,
-                        skip,
-                    )?;
-                    Ok((o, gait.period()))
-                },
-            );
-            match outcome {
-                Ok((o, period)) => match job.objective.value(&o, period) {
-                    Some(v) => {
-                        row.push(format!("{v:.9}"));
-                        for v in [
-                            mm(o.v[0]),
-                            mm(o.v[1]),
-                            mm(o.speed()),
-                            o.heading_per_cycle.to_degrees() + 0.0,
-                        ] {
-                            row.push(format!("{v:.6}"));
-                        }
-                        row.push(o.slip.map(|s| format!("{s:.6}")).unwrap_or_default());
-                        row.push("ok".into());
-                    }
-                    None => {
-                        row.extend(std::iter::repeat_n(String::new(), COLUMNS.len() - 1));
-                        row.push("failed: no value of the objective".into());
-                    }
-                },
+            match measure(job, &base, friction, &values, &job.source, "candidate") {
+                Ok(m) => row.extend(m.cells()),
                 Err(e) => {
                     row.extend(std::iter::repeat_n(String::new(), COLUMNS.len() - 1));
                     row.push(format!("failed: {e}").replace([',', '\n'], ";"));
@@ -590,7 +823,7 @@ pub fn optimise(
     let search = maximise(
         &bounds,
         job.population,
-        job.seed,
+        job.search_seed(),
         job.evaluations,
         &evaluate,
         cancel,
@@ -622,7 +855,7 @@ pub fn optimise(
         .collect();
     let result = write_results(
         job,
-        &base,
+        (&base, friction),
         &mut folder,
         &header,
         rows,
@@ -644,7 +877,7 @@ pub fn optimise(
 /// Writes the results of `search` (its evaluations `rows`) into `folder`.
 fn write_results(
     job: &Optimise,
-    base: &wormesh_core::GaitSpec,
+    (base, friction): (&wormesh_core::GaitSpec, Option<f64>),
     folder: &mut RunFolder,
     header: &[String],
     rows: BTreeMap<usize, Vec<String>>,
@@ -652,7 +885,7 @@ fn write_results(
     done_before: usize,
 ) -> Result<Optimised, StudyError> {
     let d = job.bounds.len();
-    let out = job.out.clone();
+    let out = job.folder();
     let csv_path = out.join("evaluations.csv");
     sweep::write_rows(&csv_path, header, &rows)?;
     let history_path = out.join("history.csv");
@@ -672,16 +905,7 @@ fn write_results(
             )
         })
         .collect();
-    let history_header: Vec<String> = [
-        "generation",
-        "evaluations",
-        "best",
-        "generation_best",
-        "sigma",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
+    let history_header: Vec<String> = HISTORY_COLUMNS.iter().map(|s| s.to_string()).collect();
     sweep::write_rows(&history_path, &history_header, &history)?;
     folder.wrote(&history_path)?;
     if !search.history.is_empty() {
@@ -737,7 +961,7 @@ fn write_results(
                 "{name} with the best {} found by wormesh optimise ({}, seed {})",
                 job.objective.describe(),
                 job.source.label(),
-                job.seed
+                job.search_seed()
             ));
             let mut text = format!(
                 "# wormesh optimise: {} = {} (evaluation {} of {})\n",
@@ -762,6 +986,33 @@ fn write_results(
         None => None,
     };
     let interrupted = search.stopped == "interrupted";
+    // The best gait on the second engine (not for an interrupted search: its best is not
+    // the search's yet).
+    let confirmation = match (&search.best, &best_row, &job.confirm) {
+        (Some((x, _)), Some(row), Some(second)) if !interrupted => {
+            let texts = &row[2..2 + d];
+            let first = row[2 + d].parse::<f64>().unwrap_or(f64::NAN);
+            let measured = measure(
+                job,
+                base,
+                friction,
+                &named(&job.bounds, x, texts),
+                second,
+                "the best gait",
+            )
+            .map_err(|e| e.to_string());
+            let confirmed = measured
+                .as_ref()
+                .is_ok_and(|m| relative_difference(first, m.value) <= CONFIRM_TOLERANCE);
+            Some(Confirmation {
+                source: second.clone(),
+                first,
+                measured,
+                confirmed,
+            })
+        }
+        _ => None,
+    };
     let column = |name: &str| -> serde_json::Value {
         let k = header.iter().position(|h| h == name);
         best_row
@@ -792,8 +1043,13 @@ fn write_results(
         "stopped": search.stopped,
         "interrupted": interrupted,
         "seed": job.seed,
+        "restart_seed": job.shard.map(|_| job.search_seed()),
+        "shard": job.shard.map(|s| s.to_string()),
         "population": job.population,
         "engine": job.source.name(),
+        "confirm_engine": job.confirm.as_ref().map(Source::name),
+        "confirmed": confirmation.as_ref().map(|c| c.confirmed),
+        "confirmation": confirmation.as_ref().map(Confirmation::json),
         "best_gait": best_gait.as_ref().map(|p| p.display().to_string()),
         "evaluations_csv": csv_path.display().to_string(),
         "history_csv": history_path.display().to_string(),
@@ -811,8 +1067,230 @@ fn write_results(
         failed,
         interrupted,
         best_gait,
+        confirmation,
         out,
     })
+}
+
+/// A sharded optimisation's restarts, merged.
+#[derive(Debug, Clone)]
+pub struct Restarts {
+    /// The restarts (shards) merged.
+    pub shards: usize,
+    /// The restart with the best value (the lowest K of equal ones).
+    pub best: Shard,
+    /// Its best value.
+    pub best_value: f64,
+    /// The merged summary.json's contents.
+    pub summary: serde_json::Value,
+    /// The merged folder.
+    pub out: PathBuf,
+}
+
+/// One shard's restart, as its folder holds it.
+struct Restart {
+    shard: Shard,
+    folder: PathBuf,
+    summary: serde_json::Value,
+    evaluations: BTreeMap<usize, Vec<String>>,
+    history: BTreeMap<usize, Vec<String>>,
+}
+
+/// The rows of `path` (with `header`), refused when its last row is torn.
+fn whole_rows(
+    s: Shard,
+    path: &std::path::Path,
+    header: &[String],
+) -> Result<BTreeMap<usize, Vec<String>>, StudyError> {
+    match sweep::read_rows(path, header)? {
+        (rows, None) => Ok(rows),
+        (_, Some(line)) => Err(StudyError::Invalid(format!(
+            "shard {s}: {} has a torn last row (line {line}): rerun the shard to finish it",
+            path.display()
+        ))),
+    }
+}
+
+/// Merges the restarts of a sharded optimisation in `job.dir` (the folders
+/// `shard-K-of-N` of `optimise --shard`) into `job.out`: the best restart's best.toml and
+/// summary.json (with every restart's best under `restarts`), every restart's
+/// evaluations.csv and history.csv rows (a first column `restart`: K), the history plot
+/// (each restart's best so far) and run.json. The best is the highest best value, equal
+/// ones going to the lowest K. Refused, before anything is written, when a shard is
+/// missing, unfinished, torn or made with other settings.
+pub fn merge(job: &Merge) -> Result<Restarts, StudyError> {
+    let (runs, settings) = shard_runs(&job.dir, "optimise", &job.provenance)?;
+    let names: Vec<String> = settings["bounds"]
+        .as_array()
+        .map(|b| {
+            b.iter()
+                .filter_map(|b| b["name"].as_str().map(String::from))
+                .collect()
+        })
+        .unwrap_or_default();
+    let header = evaluations_header(names.iter().map(String::as_str));
+    let history_header: Vec<String> = HISTORY_COLUMNS.iter().map(|s| s.to_string()).collect();
+    let mut restarts = Vec::new();
+    for (s, folder, _) in runs {
+        let path = folder.join("summary.json");
+        let text = std::fs::read_to_string(&path).map_err(|error| StudyError::Read {
+            path: path.clone(),
+            error,
+        })?;
+        let summary: serde_json::Value = serde_json::from_str(&text).map_err(|e| {
+            StudyError::Invalid(format!(
+                "shard {s}: {} is not a summary: {e}",
+                path.display()
+            ))
+        })?;
+        restarts.push(Restart {
+            shard: s,
+            evaluations: whole_rows(s, &folder.join("evaluations.csv"), &header)?,
+            history: whole_rows(s, &folder.join("history.csv"), &history_header)?,
+            folder,
+            summary,
+        });
+    }
+    let mut best: Option<(&Restart, f64)> = None;
+    for r in &restarts {
+        if let Some(v) = r.summary["best_value"].as_f64() {
+            if best.is_none_or(|(_, b)| v > b) {
+                best = Some((r, v));
+            }
+        }
+    }
+    let (winner, best_value) = best.ok_or_else(|| {
+        StudyError::Invalid(format!(
+            "no restart in {} evaluated a candidate: nothing to merge",
+            job.dir.display()
+        ))
+    })?;
+    let toml_path = winner.folder.join("best.toml");
+    let best_toml = std::fs::read(&toml_path).map_err(|error| StudyError::Read {
+        path: toml_path,
+        error,
+    })?;
+    let mut single = settings.clone();
+    if let serde_json::Value::Object(map) = &mut single {
+        map.insert("shards".into(), json!(restarts.len()));
+    }
+    let mut folder = job.claim("optimise merge", single)?;
+    let out = job.out.clone();
+    let result = (|| -> Result<Restarts, StudyError> {
+        let best_path = out.join("best.toml");
+        std::fs::write(&best_path, &best_toml)
+            .map_err(|e| StudyError::Invalid(format!("writing {}: {e}", best_path.display())))?;
+        folder.wrote(&best_path)?;
+        let tagged = |header: &[String], pick: fn(&Restart) -> &BTreeMap<usize, Vec<String>>| {
+            let header: Vec<String> = std::iter::once("restart".to_string())
+                .chain(header.iter().cloned())
+                .collect();
+            let rows: BTreeMap<usize, Vec<String>> = restarts
+                .iter()
+                .flat_map(|r| {
+                    pick(r).values().map(move |row| {
+                        std::iter::once(r.shard.index().to_string())
+                            .chain(row.iter().cloned())
+                            .collect::<Vec<String>>()
+                    })
+                })
+                .enumerate()
+                .collect();
+            (header, rows)
+        };
+        let csv_path = out.join("evaluations.csv");
+        let (h, rows) = tagged(&header, |r| &r.evaluations);
+        sweep::write_rows(&csv_path, &h, &rows)?;
+        folder.wrote(&csv_path)?;
+        let history_path = out.join("history.csv");
+        let (h, rows) = tagged(&history_header, |r| &r.history);
+        sweep::write_rows(&history_path, &h, &rows)?;
+        folder.wrote(&history_path)?;
+        let objective = winner.summary["objective"].as_str().unwrap_or("objective");
+        let series: Vec<Series> = restarts
+            .iter()
+            .filter(|r| !r.history.is_empty())
+            .map(|r| Series {
+                name: format!("restart {}", r.shard),
+                points: r
+                    .history
+                    .values()
+                    .filter_map(|g| Some((g.get(1)?.parse().ok()?, g.get(2)?.parse().ok()?)))
+                    .collect(),
+                mark_start: false,
+            })
+            .collect();
+        if !series.is_empty() {
+            let [png, svg] = plot::write(
+                &out.join("history"),
+                &Plot::Lines(LinePlot {
+                    title: format!(
+                        "CMA-ES, {} restarts ({}): best so far, {objective}",
+                        restarts.len(),
+                        winner.summary["engine"].as_str().unwrap_or("engine")
+                    ),
+                    x_label: "evaluations (of the restart)".into(),
+                    y_label: objective.into(),
+                    series,
+                    equal_axes: false,
+                }),
+            )?;
+            folder.wrote(&png)?;
+            folder.wrote(&svg)?;
+        }
+        let listed: Vec<serde_json::Value> = restarts
+            .iter()
+            .map(|r| {
+                let v = &r.summary;
+                json!({
+                    "shard": r.shard.to_string(),
+                    "seed": v["restart_seed"],
+                    "best_value": v["best_value"],
+                    "best": v["best"],
+                    "confirmed": v["confirmed"],
+                    "evaluations": v["evaluations"],
+                    "stopped": v["stopped"],
+                    "folder": r.folder.display().to_string(),
+                })
+            })
+            .collect();
+        let count = |key: &str| -> u64 {
+            restarts
+                .iter()
+                .filter_map(|r| r.summary[key].as_u64())
+                .sum()
+        };
+        let mut summary = winner.summary.clone();
+        if let serde_json::Value::Object(map) = &mut summary {
+            for (key, value) in [
+                ("best_restart", json!(winner.shard.to_string())),
+                ("shards", json!(restarts.len())),
+                ("restarts", json!(listed)),
+                ("evaluations", json!(count("evaluations"))),
+                ("failed", json!(count("failed"))),
+                ("generations", json!(count("generations"))),
+                ("done_before", json!(0)),
+                ("shard", serde_json::Value::Null),
+                ("best_gait", json!(best_path.display().to_string())),
+                ("evaluations_csv", json!(csv_path.display().to_string())),
+                ("history_csv", json!(history_path.display().to_string())),
+                ("provenance", json!(job.provenance)),
+            ] {
+                map.insert(key.into(), value);
+            }
+        }
+        let summary_path = out.join("summary.json");
+        wormesh_export::summary::write_json(&summary_path, &summary)?;
+        folder.wrote(&summary_path)?;
+        Ok(Restarts {
+            shards: restarts.len(),
+            best: winner.shard,
+            best_value,
+            summary,
+            out: out.clone(),
+        })
+    })();
+    folder.close(result)
 }
 
 #[cfg(test)]
@@ -864,6 +1342,53 @@ mod tests {
         assert_eq!(again.best.unwrap().0, x);
     }
 
+    #[test]
+    fn confirmation_is_relative_to_the_search_value_and_keeps_its_sign() {
+        assert!((relative_difference(2.0, 1.6) - 0.2).abs() < 1e-12);
+        assert!((relative_difference(-2.0, -2.4) - 0.2).abs() < 1e-12);
+        assert!(relative_difference(2.0, 1.4) > CONFIRM_TOLERANCE);
+        // The other way is never within 25 %: 2 against -2 is 200 % off.
+        assert_eq!(relative_difference(2.0, -2.0), 2.0);
+        assert!(relative_difference(1.0, -0.1) > CONFIRM_TOLERANCE);
+        assert_eq!(relative_difference(0.0, 0.0), 0.0);
+        assert!(relative_difference(0.0, 1e-9).is_infinite());
+        // The second engine: rapier for the others, shape for rapier.
+        for (search, second) in [
+            ("kinematics", "rapier"),
+            ("shape", "rapier"),
+            ("shape-inertial", "rapier"),
+            ("rapier", "shape"),
+            ("rapier-firmware", "shape"),
+        ] {
+            let s = Source::parse(search).unwrap();
+            assert_eq!(second_engine(&s).name(), second);
+            assert_eq!(parse_confirm(None, &s).unwrap().unwrap().name(), second);
+        }
+        let shape = Source::parse("shape").unwrap();
+        assert_eq!(parse_confirm(Some("none"), &shape).unwrap(), None);
+        assert_eq!(
+            parse_confirm(Some("shape-inertial"), &shape).unwrap(),
+            Some(Source::parse("shape-inertial").unwrap())
+        );
+        let err = parse_confirm(Some("fast"), &shape).unwrap_err().to_string();
+        assert!(
+            err.contains("--confirm-engine fast") && err.contains("none"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn a_restarts_seed_depends_on_the_seed_and_its_number_only() {
+        let s = |k, n| Shard::new(k, n).unwrap();
+        assert_eq!(restart_seed(7, s(1, 4)), 7);
+        assert_eq!(restart_seed(7, s(2, 4)), restart_seed(7, s(2, 9)));
+        assert_eq!(restart_seed(7, s(2, 4)), 7 + 0x9E37_79B9_7F4A_7C15);
+        let seeds: std::collections::BTreeSet<u64> = (1..=100)
+            .map(|k| restart_seed(u64::MAX, s(k, 100)))
+            .collect();
+        assert_eq!(seeds.len(), 100);
+    }
+
     /// Asks to stop once `after` evaluations are done.
     struct StopAfter {
         after: u64,
@@ -897,6 +1422,8 @@ mod tests {
             evaluations: 120,
             population: Some(6),
             seed: 11,
+            confirm: None,
+            shard: None,
             out: dir.join(out),
             force: false,
             provenance: Provenance::new(vec!["test".into()]),

@@ -172,6 +172,11 @@ impl Shard {
         Ok(Self { index, count })
     }
 
+    /// [`Shard::parse`] with the index's variable read from this process's environment.
+    pub fn parse_env(s: &str) -> Result<Self, StudyError> {
+        Self::parse(s, &|var| std::env::var(var).ok())
+    }
+
     /// The shard's number, from 1.
     pub fn index(&self) -> usize {
         self.index
@@ -250,6 +255,29 @@ pub struct Merge {
     pub provenance: Provenance,
 }
 
+impl Merge {
+    /// Claims `out` for the merge's `command` with the shards' common `settings` (the
+    /// version they record is dropped: the claim records this one's), replacing an earlier
+    /// merge's files.
+    pub(crate) fn claim(
+        &self,
+        command: &str,
+        mut settings: Value,
+    ) -> Result<RunFolder, StudyError> {
+        if let Value::Object(map) = &mut settings {
+            map.remove("wormesh");
+        }
+        RunFolder::claim(
+            &self.out,
+            command,
+            settings,
+            self.provenance.clone(),
+            Rerun::Replace,
+            self.force,
+        )
+    }
+}
+
 /// A merged sweep.
 #[derive(Debug, Clone)]
 pub struct Merged {
@@ -273,8 +301,9 @@ fn list(items: &[String]) -> String {
     text
 }
 
-/// The shards' folders in `dir` by shard; refused unless they are one complete split.
-fn shard_folders(dir: &Path) -> Result<BTreeMap<Shard, PathBuf>, StudyError> {
+/// The shards' folders of a `command` run in `dir` by shard; refused unless they are one
+/// complete split.
+fn shard_folders(dir: &Path, command: &str) -> Result<BTreeMap<Shard, PathBuf>, StudyError> {
     let entries = std::fs::read_dir(dir).map_err(|error| StudyError::Read {
         path: dir.to_path_buf(),
         error,
@@ -297,7 +326,7 @@ fn shard_folders(dir: &Path) -> Result<BTreeMap<Shard, PathBuf>, StudyError> {
     counts.dedup();
     match counts[..] {
         [] => Err(StudyError::Invalid(format!(
-            "{} holds no shards (folders shard-K-of-N, written by `wormesh sweep --shard K/N --out {}`)",
+            "{} holds no shards (folders shard-K-of-N, written by `wormesh {command} --shard K/N --out {}`)",
             dir.display(),
             dir.display()
         ))),
@@ -310,7 +339,7 @@ fn shard_folders(dir: &Path) -> Result<BTreeMap<Shard, PathBuf>, StudyError> {
                 Ok(found)
             } else {
                 Err(StudyError::Invalid(format!(
-                    "{}: {} of {n} shards missing ({}): run them with `wormesh sweep ... --shard K/{n} --out {}`",
+                    "{}: {} of {n} shards missing ({}): run them with `wormesh {command} ... --shard K/{n} --out {}`",
                     dir.display(),
                     missing.len(),
                     list(&missing),
@@ -331,8 +360,8 @@ fn shard_folders(dir: &Path) -> Result<BTreeMap<Shard, PathBuf>, StudyError> {
     }
 }
 
-/// The finished record of shard `s` in `folder`.
-fn shard_record(s: Shard, folder: &Path) -> Result<RunRecord, StudyError> {
+/// The finished record of `command`'s shard `s` in `folder`.
+fn shard_record(s: Shard, folder: &Path, command: &str) -> Result<RunRecord, StudyError> {
     let path = folder.join(RECORD);
     if !path.is_file() {
         return Err(StudyError::Invalid(format!(
@@ -347,12 +376,12 @@ fn shard_record(s: Shard, folder: &Path) -> Result<RunRecord, StudyError> {
     let record: RunRecord = serde_json::from_str(&text)
         .map_err(|e| StudyError::Invalid(format!("{} is not a run record: {e}", path.display())))?;
     let recorded = &record.settings["shard"];
-    if record.command != "sweep"
+    if record.command != command
         || recorded["index"] != json!(s.index)
         || recorded["count"] != json!(s.count)
     {
         return Err(StudyError::Invalid(format!(
-            "{} is not the record of sweep shard {s} (it records `wormesh {}`{})",
+            "{} is not the record of {command} shard {s} (it records `wormesh {}`{})",
             path.display(),
             record.command,
             match (recorded["index"].as_u64(), recorded["count"].as_u64()) {
@@ -364,7 +393,7 @@ fn shard_record(s: Shard, folder: &Path) -> Result<RunRecord, StudyError> {
     if record.status != Status::Finished {
         let status = serde_json::to_value(record.status).unwrap_or_default();
         return Err(StudyError::Invalid(format!(
-            "shard {s} is {}{}: rerun it with the same command to finish it (its finished rows are kept)",
+            "shard {s} is {}{}: rerun it with the same command to finish it (its finished work is kept)",
             status.as_str().unwrap_or("unfinished"),
             record
                 .error
@@ -426,15 +455,23 @@ fn grid(settings: &Value, at: &Path) -> Result<Vec<Param>, StudyError> {
     Ok(params)
 }
 
-/// Merges the shards of a sweep in `job.dir` into `job.out`: the same sweep.csv (rows,
-/// order, bytes) and map as one un-sharded run of the sweep, and a run.json with its
-/// settings. Refused, before anything is written, when a shard is missing, unfinished or
-/// torn, or when the shards differ in their settings (naming what differs).
-pub fn merge(job: &Merge) -> Result<Merged, StudyError> {
-    let folders = shard_folders(&job.dir)?;
+/// A finished shard: its number, folder and record.
+pub(crate) type ShardRun = (Shard, PathBuf, RunRecord);
+
+/// The finished shards of a run of `command` in `dir` (each shard's number, folder and
+/// record, in order) and the settings they share (without `shard`). Refused, naming
+/// what is wrong, unless they are one complete split, all finished, made with the same
+/// settings and by this wormesh (`provenance`).
+pub(crate) fn shard_runs(
+    dir: &Path,
+    command: &str,
+    provenance: &Provenance,
+) -> Result<(Vec<ShardRun>, Value), StudyError> {
+    let folders = shard_folders(dir, command)?;
     let mut records = Vec::new();
-    for (&s, folder) in &folders {
-        records.push((s, folder, shard_record(s, folder)?));
+    for (s, folder) in folders {
+        let record = shard_record(s, &folder, command)?;
+        records.push((s, folder, record));
     }
     // Every shard's settings but its number are the first's.
     let common = |r: &RunRecord| {
@@ -444,24 +481,34 @@ pub fn merge(job: &Merge) -> Result<Merged, StudyError> {
         }
         v
     };
-    let (first, first_dir, first_record) = &records[0];
+    let (first, _, first_record) = &records[0];
     let settings = common(first_record);
     for (s, _, r) in &records[1..] {
         let differ = differences(&settings, &common(r), 6);
         if !differ.is_empty() {
             return Err(StudyError::Invalid(format!(
-                "shard {s} was made with other settings than shard {first} ({} differ): rerun it with the sweep's settings (and --force)",
+                "shard {s} was made with other settings than shard {first} ({} differ): rerun it with the {command}'s settings (and --force)",
                 differ.join(", ")
             )));
         }
     }
     let made_by = settings["wormesh"].as_str().unwrap_or("unknown");
-    if made_by != job.provenance.wormesh {
+    if made_by != provenance.wormesh {
         return Err(StudyError::Invalid(format!(
             "the shards were made by wormesh {made_by} and this is wormesh {}: merge them with wormesh {made_by}",
-            job.provenance.wormesh
+            provenance.wormesh
         )));
     }
+    Ok((records, settings))
+}
+
+/// Merges the shards of a sweep in `job.dir` into `job.out`: the same sweep.csv (rows,
+/// order, bytes) and map as one un-sharded run of the sweep, and a run.json with its
+/// settings. Refused, before anything is written, when a shard is missing, unfinished or
+/// torn, or when the shards differ in their settings (naming what differs).
+pub fn merge(job: &Merge) -> Result<Merged, StudyError> {
+    let (records, settings) = shard_runs(&job.dir, "sweep", &job.provenance)?;
+    let first_dir = &records[0].1;
     let params = grid(&settings, first_dir)?;
     let [gait, source] = title(&settings, first_dir)?;
     let total: usize = params.iter().map(|p| p.values.len()).product();
@@ -510,18 +557,11 @@ pub fn merge(job: &Merge) -> Result<Merged, StudyError> {
     // The un-sharded sweep's settings: what a single run into `out` records.
     let mut single = settings.clone();
     if let Value::Object(map) = &mut single {
-        for key in SHARD_KEYS.iter().chain(&["wormesh"]) {
-            map.remove(*key);
+        for key in SHARD_KEYS {
+            map.remove(key);
         }
     }
-    let mut folder = RunFolder::claim(
-        &job.out,
-        "sweep",
-        single,
-        job.provenance.clone(),
-        Rerun::Replace,
-        job.force,
-    )?;
+    let mut folder = job.claim("sweep", single)?;
     let csv = job.out.join("sweep.csv");
     let result = (|| -> Result<SweepResult, StudyError> {
         sweep::write_rows(&csv, &header, &rows)?;
@@ -542,7 +582,7 @@ pub fn merge(job: &Merge) -> Result<Merged, StudyError> {
     })();
     let sweep = folder.close(result)?;
     Ok(Merged {
-        shards: folders.len(),
+        shards: records.len(),
         sweep,
     })
 }

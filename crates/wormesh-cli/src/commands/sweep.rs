@@ -2,13 +2,13 @@
 //! and a Fig. 9f-style map (direction of motion as arrows, speed as colour); `--shard K/N`
 //! runs one shard of it, `wormesh sweep merge DIR` merges the shards (docs/cluster.md).
 
-use crate::args::EngineArgs;
+use crate::args::{EngineArgs, MergeArgs};
 use crate::progress::{cancel, Bar};
 use crate::say::say;
 use anyhow::Result;
 use std::path::PathBuf;
 use wormesh_export::summary::Provenance;
-use wormesh_study::shard::{merge, Merge, Shard};
+use wormesh_study::shard::{merge, Shard};
 use wormesh_study::sweep::{parse_param, sweep, Sweep};
 use wormesh_study::StudyError;
 
@@ -62,34 +62,13 @@ pub enum SweepCommand {
     Merge(MergeArgs),
 }
 
-/// Options of `wormesh sweep merge`.
-#[derive(Debug, clap::Args)]
-pub struct MergeArgs {
-    /// The folder holding the shards: the sweep's `--out`.
-    #[arg(value_name = "DIR")]
-    pub dir: PathBuf,
-    /// Where the merged sweep.csv, map.png / map.svg and run.json go [default: DIR].
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Replace the results of another run in the output directory.
-    #[arg(long)]
-    pub force: bool,
-    /// Print one JSON object (files and counts) instead of the text.
-    #[arg(long)]
-    pub json: bool,
-}
-
 /// Runs `wormesh sweep` (or `wormesh sweep merge`).
 pub fn run(args: &Args) -> Result<()> {
     if let Some(SweepCommand::Merge(m)) = &args.command {
         return run_merge(m);
     }
     let start = std::time::Instant::now();
-    let shard = args
-        .shard
-        .as_deref()
-        .map(|s| Shard::parse(s, &|var| std::env::var(var).ok()))
-        .transpose()?;
+    let shard = args.shard.as_deref().map(Shard::parse_env).transpose()?;
     let params = args
         .params
         .iter()
@@ -197,12 +176,7 @@ pub fn run(args: &Args) -> Result<()> {
 
 /// Runs `wormesh sweep merge`.
 fn run_merge(args: &MergeArgs) -> Result<()> {
-    let m = merge(&Merge {
-        dir: args.dir.clone(),
-        out: args.out.clone().unwrap_or_else(|| args.dir.clone()),
-        force: args.force,
-        provenance: Provenance::of_this_process(),
-    })?;
+    let m = merge(&args.merge())?;
     let r = &m.sweep;
     let map = r.plot.as_ref().map(|p| p.with_extension("png"));
     if args.json {
