@@ -613,6 +613,20 @@ pub struct Confirmation {
 }
 
 impl Confirmation {
+    /// The confirmation by `source` of the search's value `first`, from what `source`
+    /// measured (or why its run failed).
+    pub fn new(source: Source, first: f64, measured: Result<Measured, String>) -> Self {
+        let confirmed = measured
+            .as_ref()
+            .is_ok_and(|m| relative_difference(first, m.value) <= CONFIRM_TOLERANCE);
+        Self {
+            source,
+            first,
+            measured,
+            confirmed,
+        }
+    }
+
     /// The relative difference of the second engine's value (None when its run failed).
     pub fn relative_difference(&self) -> Option<f64> {
         self.measured
@@ -1001,15 +1015,7 @@ fn write_results(
                 "the best gait",
             )
             .map_err(|e| e.to_string());
-            let confirmed = measured
-                .as_ref()
-                .is_ok_and(|m| relative_difference(first, m.value) <= CONFIRM_TOLERANCE);
-            Some(Confirmation {
-                source: second.clone(),
-                first,
-                measured,
-                confirmed,
-            })
+            Some(Confirmation::new(second.clone(), first, measured))
         }
         _ => None,
     };
@@ -1375,6 +1381,46 @@ mod tests {
             err.contains("--confirm-engine fast") && err.contains("none"),
             "{err}"
         );
+    }
+
+    #[test]
+    fn an_unconfirmed_optimum_warns_and_a_confirmed_one_does_not() {
+        let measured = |value| Measured {
+            value,
+            v_x_mm_s: 0.0,
+            v_y_mm_s: value,
+            speed_mm_s: value,
+            heading_deg_per_cycle: 0.0,
+            slip: None,
+        };
+        let c = |first, m| Confirmation::new(Source::parse("rapier").unwrap(), first, m);
+        let ok = c(2.0, Ok(measured(1.8)));
+        assert!(ok.confirmed, "{}", ok.line());
+        assert!(ok
+            .line()
+            .starts_with("confirmed on rapier: 1.800000 against 2.000000 (10.0 % off"));
+        assert_eq!(ok.json()["confirmed"], true);
+        let rel = ok.json()["relative_difference"].as_f64().unwrap();
+        assert!((rel - 0.1).abs() < 1e-12, "{rel}");
+        let off = c(2.0, Ok(measured(-2.0)));
+        assert!(!off.confirmed);
+        assert!(
+            off.line().starts_with("warning: not confirmed on rapier"),
+            "{}",
+            off.line()
+        );
+        assert!(
+            off.line().contains("200.0 % off, more than 25 %"),
+            "{}",
+            off.line()
+        );
+        let failed = c(2.0, Err("the rapier engine diverged".into()));
+        assert!(!failed.confirmed && failed.relative_difference().is_none());
+        assert!(failed
+            .line()
+            .contains("its run failed: the rapier engine diverged"));
+        assert_eq!(failed.json()["error"], "the rapier engine diverged");
+        assert!(failed.json()["value"].is_null());
     }
 
     #[test]

@@ -242,12 +242,13 @@ impl std::fmt::Display for Shard {
     }
 }
 
-/// A merge of a sweep's shards.
+/// A merge of a sweep's shards (or of an optimisation's restarts,
+/// [`crate::optimise::merge`]).
 #[derive(Debug, Clone)]
 pub struct Merge {
-    /// The folder holding the shards' folders (`shard-K-of-N`): the sweep's `--out`.
+    /// The folder holding the shards' folders (`shard-K-of-N`): the sharded run's `--out`.
     pub dir: PathBuf,
-    /// Where the merged sweep goes (sweep.csv, map.png / map.svg, run.json).
+    /// Where the merged files go (a sweep's sweep.csv, map.png / map.svg; run.json).
     pub out: PathBuf,
     /// Replace the results of another run in `out`.
     pub force: bool,
