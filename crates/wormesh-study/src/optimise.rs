@@ -869,7 +869,7 @@ pub fn optimise(
         .collect();
     let result = write_results(
         job,
-        (&base, friction),
+        (&base, friction, cancel),
         &mut folder,
         &header,
         rows,
@@ -891,7 +891,7 @@ pub fn optimise(
 /// Writes the results of `search` (its evaluations `rows`) into `folder`.
 fn write_results(
     job: &Optimise,
-    (base, friction): (&wormesh_core::GaitSpec, Option<f64>),
+    (base, friction, cancel): (&wormesh_core::GaitSpec, Option<f64>, &Cancel),
     folder: &mut RunFolder,
     header: &[String],
     rows: BTreeMap<usize, Vec<String>>,
@@ -999,7 +999,10 @@ fn write_results(
         }
         None => None,
     };
-    let interrupted = search.stopped == "interrupted";
+    // A stop asked for once the search has ended skips the confirmation: the run is
+    // interrupted, and a rerun takes every evaluation from evaluations.csv and confirms.
+    let interrupted = search.stopped == "interrupted"
+        || (job.confirm.is_some() && best_row.is_some() && cancel.is_cancelled());
     // The best gait on the second engine (not for an interrupted search: its best is not
     // the search's yet).
     let confirmation = match (&search.best, &best_row, &job.confirm) {
@@ -1421,6 +1424,49 @@ mod tests {
             .contains("its run failed: the rapier engine diverged"));
         assert_eq!(failed.json()["error"], "the rapier engine diverged");
         assert!(failed.json()["value"].is_null());
+    }
+
+    #[test]
+    fn a_stop_before_the_confirmation_interrupts_and_a_rerun_confirms() {
+        let dir = std::env::temp_dir().join(format!("wormesh-confirm-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let job = Optimise {
+            bounds: vec![parse_bound("beta=0..2pi").unwrap()],
+            fixed: vec![],
+            gait: "fig9a".into(),
+            formation: Formation::imc(),
+            source: Source::Kinematics,
+            cycles: 1.0,
+            objective: Objective::SpeedAlong(0.5 * std::f64::consts::PI),
+            evaluations: 12,
+            population: Some(6),
+            seed: 3,
+            confirm: Some(Source::parse("shape").unwrap()),
+            shard: None,
+            out: dir.clone(),
+            force: false,
+            provenance: Provenance::new(vec!["test".into()]),
+        };
+        // The stop comes with the last evaluation of the budget.
+        let cancel = Cancel::new();
+        let stop = StopAfter {
+            after: 12,
+            done: AtomicU64::new(0),
+            cancel: cancel.clone(),
+        };
+        let cut = optimise(&job, &stop, &cancel).unwrap();
+        assert_eq!(cut.search.stopped, "evaluations");
+        assert!(cut.interrupted && cut.confirmation.is_none());
+        assert!(dir.join("best.toml").is_file());
+        let record = std::fs::read_to_string(dir.join("run.json")).unwrap();
+        assert!(record.contains("\"interrupted\""), "{record}");
+        let again = optimise(&job, &crate::progress::Silent, &Cancel::new()).unwrap();
+        assert_eq!(again.done_before, 12);
+        assert!(!again.interrupted);
+        let c = again.confirmation.expect("confirmed on the rerun");
+        assert_eq!(c.source.name(), "shape");
+        assert!(c.measured.is_ok(), "{:?}", c.measured);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
