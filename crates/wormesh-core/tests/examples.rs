@@ -68,7 +68,11 @@ const REFUSED: &[(&str, &str, &[&str])] = &[
 ];
 
 /// Terrain files (read by wormesh-sim's `TerrainSpec`; here: their fields and values).
-const TERRAINS: &[&str] = &["wormesh2-prototype-terrain.toml", "slope.toml"];
+const TERRAINS: &[&str] = &[
+    "wormesh2-prototype-terrain.toml",
+    "slope.toml",
+    "gravel.toml",
+];
 
 /// Path files (read by wormesh-control's `Path`; run by wormesh-cli's tests/steer.rs).
 const PATHS: &[&str] = &["waypoints.toml"];
@@ -165,13 +169,21 @@ fn terrain_examples_have_known_fields_with_finite_values() {
         ("slip_scale_mm_s", 1e-6, 100.0),
         ("angle_deg", 0.0, 45.0),
         ("uphill_deg", -360.0, 360.0),
+        ("seed", 0.0, 1.8e19),
+        ("rms_mm", 0.0, 50.0),
+        ("correlation_mm", 1.0, 500.0),
+        ("size_mm", 100.0, 20000.0),
+        ("cell_mm", 0.5, 1000.0),
     ];
     for file in TERRAINS {
         let table: toml::Table = read(file).parse().unwrap();
         for (key, value) in &table {
             if key == "kind" {
                 assert!(
-                    matches!(value.as_str(), Some("flat" | "slope")),
+                    matches!(
+                        value.as_str(),
+                        Some("flat" | "slope" | "heightfield" | "gravel")
+                    ),
                     "{file}: kind {value}"
                 );
                 continue;

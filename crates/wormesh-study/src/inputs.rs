@@ -80,7 +80,13 @@ pub fn formation_and_gait(
 pub fn terrain_spec(path: Option<&str>) -> Result<TerrainSpec, StudyError> {
     match path {
         None => Ok(TerrainSpec::default()),
-        Some(p) => TerrainSpec::from_toml(&read(p)?).context(|| format!("terrain file {p}")),
+        Some(p) => {
+            let mut spec =
+                TerrainSpec::from_toml(&read(p)?).context(|| format!("terrain file {p}"))?;
+            // A height field's file is found beside the terrain file.
+            spec.dir = std::path::Path::new(p).parent().map(|d| d.to_path_buf());
+            Ok(spec)
+        }
     }
 }
 

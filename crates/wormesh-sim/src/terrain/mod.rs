@@ -5,8 +5,10 @@
 //! geometry and the contact model ([`TerrainSpec`]), so a slope, a height field or a
 //! granular medium is another [`Ground`] or [`ContactModel`], not a change to every engine.
 
+mod heightfield;
 mod spec;
 
+pub use heightfield::HeightField;
 pub use spec::TerrainSpec;
 
 use crate::contact::ContactModel;
@@ -20,6 +22,10 @@ pub trait Ground: Send + Sync + Debug {
     fn name(&self) -> String;
     /// Ground height at (x, y), m.
     fn height(&self, x: f64, y: f64) -> f64;
+    /// The height's gradient (dh/dx, dh/dy) at (x, y).
+    fn gradient(&self, _x: f64, _y: f64) -> [f64; 2] {
+        [0.0, 0.0]
+    }
     /// The height of the ground if it is one horizontal plane (what the joint-level
     /// engine can model so far), else None.
     fn plane_height(&self) -> Option<f64> {
@@ -129,6 +135,19 @@ impl Terrain {
     /// Ground height at (x, y), m.
     pub fn height(&self, x: f64, y: f64) -> f64 {
         self.ground.height(x, y)
+    }
+
+    /// The ground's gradient (dh/dx, dh/dy) at (x, y).
+    pub fn gradient(&self, x: f64, y: f64) -> [f64; 2] {
+        self.ground.gradient(x, y)
+    }
+
+    /// The horizontal force of a normal force `normal` N at (x, y), N: on ground that is
+    /// not one plane the contact pushes along the surface's normal, (-dh/dx, -dh/dy, 1)
+    /// per unit of its vertical part (small slopes: friction stays horizontal).
+    pub fn normal_push(&self, x: f64, y: f64, normal: f64) -> [f64; 2] {
+        let g = self.gradient(x, y);
+        [-normal * g[0], -normal * g[1]]
     }
 
     /// Friction coefficient at (x, y).

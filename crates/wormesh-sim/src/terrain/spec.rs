@@ -1,6 +1,6 @@
 //! The terrain spec (TOML).
 
-use super::{Flat, Slope, Terrain};
+use super::{Flat, Ground, HeightField, Slope, Terrain};
 use crate::contact::Coulomb;
 use serde::Deserialize;
 use wormesh_core::error::{check_range, SpecError};
@@ -18,10 +18,32 @@ pub const DEFAULT_SLIP_SCALE_MM_S: f64 = 0.01;
 #[derive(Debug, Clone, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TerrainSpec {
-    /// `flat` (the default: the plane z = 0) or `slope` (a plane at `angle_deg` to the
-    /// horizontal, rising towards `uphill_deg`); Coulomb friction, spring-damper
-    /// contacts.
+    /// `flat` (the default: the plane z = 0), `slope` (a plane at `angle_deg` to the
+    /// horizontal, rising towards `uphill_deg`), `heightfield` (a CSV grid of heights,
+    /// `file`, `cell_mm`, `origin_mm`) or `gravel` (rough ground generated from `seed`,
+    /// `rms_mm`, `correlation_mm`, `size_mm`, `cell_mm`); Coulomb friction,
+    /// spring-damper contacts.
     pub kind: Option<String>,
+    /// A height field's CSV file (heights in mm, one row per line, rows along +Y),
+    /// relative to the terrain file.
+    pub file: Option<String>,
+    /// Node spacing of a height field or gravel, mm, in [0.5, 1000].
+    pub cell_mm: Option<f64>,
+    /// Position of a height field's first node, mm [default: the grid centred on the
+    /// origin].
+    pub origin_mm: Option<[f64; 2]>,
+    /// Gravel: the seed of its heights (the same seed gives the same ground).
+    pub seed: Option<u64>,
+    /// Gravel: standard deviation of the heights, mm, in [0, 50] (default 3).
+    pub rms_mm: Option<f64>,
+    /// Gravel: correlation length, mm, in [1, 500] (default 15).
+    pub correlation_mm: Option<f64>,
+    /// Gravel: side of the square it covers, centred on the origin, mm, in [100, 20000]
+    /// (default 3000).
+    pub size_mm: Option<f64>,
+    /// Where `file` is looked for (the terrain file's folder; set by its reader).
+    #[serde(skip)]
+    pub dir: Option<std::path::PathBuf>,
     /// A slope's angle to the horizontal, deg (`kind = "slope"`), in [0, 45].
     pub angle_deg: Option<f64>,
     /// A slope's uphill direction in its plane, deg from +X_g counter-clockwise
@@ -37,7 +59,76 @@ pub struct TerrainSpec {
     pub slip_scale_mm_s: Option<f64>,
 }
 
+/// Largest height field file read, bytes.
+pub const MAX_FILE_BYTES: u64 = 64 << 20;
+
 impl TerrainSpec {
+    /// The ground of `kind`: the plane, a height field's file read, or gravel generated.
+    fn ground(&self, kind: &str) -> Result<Box<dyn Ground>, SpecError> {
+        let cell = |default: Option<f64>| -> Result<f64, SpecError> {
+            let c = self.cell_mm.or(default).ok_or_else(|| {
+                SpecError::invalid("cell_mm", "missing", "the node spacing in [0.5, 1000] mm")
+            })?;
+            Ok(check_range("cell_mm", c, 0.5, 1000.0, "mm")? * 1e-3)
+        };
+        match kind {
+            "heightfield" => {
+                let name = self.file.as_deref().ok_or_else(|| {
+                    SpecError::invalid("file", "missing", "a CSV file of heights in mm")
+                })?;
+                let path = match &self.dir {
+                    Some(d) => d.join(name),
+                    None => name.into(),
+                };
+                let shown = path.display().to_string();
+                let io = |e: std::io::Error| {
+                    SpecError::invalid("file", &shown, format!("a readable CSV file ({e})"))
+                };
+                let bytes = std::fs::metadata(&path).map_err(io)?.len();
+                if bytes > MAX_FILE_BYTES {
+                    return Err(SpecError::invalid(
+                        "file",
+                        format!("{shown} ({bytes} bytes)"),
+                        format!("at most {MAX_FILE_BYTES} bytes"),
+                    ));
+                }
+                let text = std::fs::read_to_string(&path).map_err(io)?;
+                let origin = self.origin_mm.map(|o| [o[0] * 1e-3, o[1] * 1e-3]);
+                Ok(Box::new(HeightField::from_csv(
+                    &shown,
+                    &text,
+                    cell(None)?,
+                    origin,
+                )?))
+            }
+            "gravel" => {
+                let rms = check_range("rms_mm", self.rms_mm.unwrap_or(3.0), 0.0, 50.0, "mm")?;
+                let corr = check_range(
+                    "correlation_mm",
+                    self.correlation_mm.unwrap_or(15.0),
+                    1.0,
+                    500.0,
+                    "mm",
+                )?;
+                let size = check_range(
+                    "size_mm",
+                    self.size_mm.unwrap_or(3000.0),
+                    100.0,
+                    20000.0,
+                    "mm",
+                )?;
+                Ok(Box::new(HeightField::gravel(
+                    self.seed.unwrap_or(1),
+                    rms * 1e-3,
+                    corr * 1e-3,
+                    size * 1e-3,
+                    cell(Some(5.0))?,
+                )?))
+            }
+            _ => Ok(Box::new(Flat)),
+        }
+    }
+
     /// Parses a terrain spec from TOML text.
     pub fn from_toml(text: &str) -> Result<Self, SpecError> {
         toml::from_str(text).map_err(|e| SpecError::Toml {
@@ -49,55 +140,63 @@ impl TerrainSpec {
     /// The validated terrain.
     pub fn build(&self) -> Result<Terrain, SpecError> {
         let kind = self.kind.as_deref().unwrap_or("flat");
-        if !["flat", "slope"].contains(&kind) {
-            return Err(SpecError::unknown(
-                "terrain kind",
-                "kind",
-                kind,
-                &["flat", "slope"],
-            ));
+        const KINDS: [&str; 4] = ["flat", "slope", "heightfield", "gravel"];
+        if !KINDS.contains(&kind) {
+            return Err(SpecError::unknown("terrain kind", "kind", kind, &KINDS));
         }
-        let slope = match kind {
-            "slope" => Some(Slope {
-                angle: check_range(
-                    "angle_deg",
-                    self.angle_deg.ok_or_else(|| {
-                        SpecError::invalid(
-                            "angle_deg",
-                            "missing",
-                            "a slope's angle in [0, 45] deg (kind = \"slope\")",
-                        )
-                    })?,
-                    0.0,
-                    45.0,
-                    "deg",
-                )?
-                .to_radians(),
-                uphill: check_range(
-                    "uphill_deg",
-                    self.uphill_deg.unwrap_or(0.0),
-                    -360.0,
-                    360.0,
-                    "deg",
-                )?
-                .to_radians(),
-            }),
-            _ => {
-                for (field, v) in [
-                    ("angle_deg", self.angle_deg),
-                    ("uphill_deg", self.uphill_deg),
-                ] {
-                    if let Some(v) = v {
-                        return Err(SpecError::invalid(
-                            field,
-                            v.to_string(),
-                            "only with kind = \"slope\"",
-                        ));
-                    }
-                }
-                None
+        let fields: [(&str, bool, &[&str]); 9] = [
+            ("angle_deg", self.angle_deg.is_some(), &["slope"]),
+            ("uphill_deg", self.uphill_deg.is_some(), &["slope"]),
+            ("file", self.file.is_some(), &["heightfield"]),
+            ("origin_mm", self.origin_mm.is_some(), &["heightfield"]),
+            (
+                "cell_mm",
+                self.cell_mm.is_some(),
+                &["heightfield", "gravel"],
+            ),
+            ("seed", self.seed.is_some(), &["gravel"]),
+            ("rms_mm", self.rms_mm.is_some(), &["gravel"]),
+            ("correlation_mm", self.correlation_mm.is_some(), &["gravel"]),
+            ("size_mm", self.size_mm.is_some(), &["gravel"]),
+        ];
+        for (field, given, kinds) in fields {
+            if given && !kinds.contains(&kind) {
+                return Err(SpecError::invalid(
+                    field,
+                    format!("given with kind = \"{kind}\""),
+                    format!("only with kind = \"{}\"", kinds.join("\" or \"")),
+                ));
             }
-        };
+        }
+        let slope = (kind == "slope")
+            .then(|| -> Result<Slope, SpecError> {
+                Ok(Slope {
+                    angle: check_range(
+                        "angle_deg",
+                        self.angle_deg.ok_or_else(|| {
+                            SpecError::invalid(
+                                "angle_deg",
+                                "missing",
+                                "a slope's angle in [0, 45] deg (kind = \"slope\")",
+                            )
+                        })?,
+                        0.0,
+                        45.0,
+                        "deg",
+                    )?
+                    .to_radians(),
+                    uphill: check_range(
+                        "uphill_deg",
+                        self.uphill_deg.unwrap_or(0.0),
+                        -360.0,
+                        360.0,
+                        "deg",
+                    )?
+                    .to_radians(),
+                })
+            })
+            .transpose()?;
+        let ground = self.ground(kind)?;
         let friction = check_range(
             "friction",
             self.friction.unwrap_or(DEFAULT_FRICTION),
@@ -128,7 +227,7 @@ impl TerrainSpec {
             "mm/s",
         )?;
         let terrain = Terrain::new(
-            Box::new(Flat),
+            ground,
             friction,
             Box::new(Coulomb {
                 stiffness: stiffness * 1e3,

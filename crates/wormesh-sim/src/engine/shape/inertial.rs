@@ -120,6 +120,7 @@ impl Engine for Inertial<'_> {
         let mut slips = Vec::with_capacity(sample.points.len());
         let mut depth_max: f64 = 0.0;
         let elements = &models.layout.elements;
+        let plane = terrain.ground().plane_height().is_some();
         for ((p, pr), &e) in sample.points.iter().zip(&sample.point_rates).zip(elements) {
             let o = r * p;
             let pos = self.c + o;
@@ -136,7 +137,12 @@ impl Engine for Inertial<'_> {
             let u = nalgebra::Vector2::new(vel.x, vel.y);
             // The friction force and dF/dV at the contact (horizontal).
             let (ft, dfu) = law.tangential(e, mu * n, u, eps);
-            let f = Vector3::new(ft.x, ft.y, n);
+            let mut f = Vector3::new(ft.x, ft.y, n);
+            if !plane {
+                // Off a plane the contact pushes along the surface's normal.
+                let [px, py] = terrain.normal_push(pos.x, pos.y, n);
+                f += Vector3::new(px, py, 0.0);
+            }
             force += f;
             torque += o.cross(&f);
             normals.push(n);

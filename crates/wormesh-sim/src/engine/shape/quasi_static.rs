@@ -146,9 +146,17 @@ impl Engine for QuasiStatic<'_> {
             })
             .collect();
         let law = terrain.contact();
-        // Gravity's pull along a slope, at the centre of mass.
+        // Gravity's pull along a slope, at the centre of mass; on a height field the
+        // normal forces' horizontal parts, at their contacts.
         let g = terrain.gravity();
-        let pull = Vector3::new(g.x, g.y, 0.0) * models.mass();
+        let mut pull = Vector3::new(g.x, g.y, 0.0) * models.mass();
+        if terrain.ground().plane_height().is_none() {
+            for (i, &n) in s.normals.iter().enumerate() {
+                let o = s.offsets[i];
+                let [fx, fy] = terrain.normal_push(x_mid + o.x, y_mid + o.y, n);
+                pull += Vector3::new(fx, fy, o.x * fy - o.y * fx);
+            }
+        }
         let (nu, _) = min_dissipation(law, &contacts, pull, self.twist, self.eps_min)
             .ok_or_else(|| SimError::unstable(t_mid, "no friction balance (no loaded contact)"))?;
         let slips: Vec<f64> = contacts.iter().map(|c| c.slip(&nu).norm()).collect();

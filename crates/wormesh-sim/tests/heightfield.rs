@@ -1,0 +1,188 @@
+//! Height fields and gravel (terrain `kind = "heightfield"` / `"gravel"`, docs/simulation.md,
+//! "Height fields") on the shape engine: a level field is flat ground, a tilted-plane
+//! field moves the mesh as the exact slope does (the small-slope contact law against the
+//! slope's rotated frame), gravel slows the mesh without stopping it, and the rapier
+//! engine refuses a height field by name.
+
+use wormesh_core::{Formation, Gait};
+use wormesh_sim::contact::Coulomb;
+use wormesh_sim::engine::rapier::Drive;
+use wormesh_sim::{EngineConfig, HeightField, RunConfig, Simulation, Terrain, TerrainSpec};
+
+/// The default contact law and friction on `ground`.
+fn on(ground: HeightField) -> Terrain {
+    Terrain::new(
+        Box::new(ground),
+        0.5,
+        Box::new(Coulomb {
+            stiffness: 2e4,
+            damping: 40.0,
+        }),
+        1e-5,
+    )
+}
+
+/// A square field 1.6 m a side, nodes 10 mm apart, of heights `h(x, y)` m.
+fn field(h: impl Fn(f64, f64) -> f64) -> HeightField {
+    let (n, cell) = (161, 0.01);
+    let o = -0.8;
+    let heights = (0..n * n)
+        .map(|k| h(o + (k % n) as f64 * cell, o + (k / n) as f64 * cell))
+        .collect();
+    HeightField::new("test", [o, o], cell, (n, n), heights).unwrap()
+}
+
+/// fig9a's COM travel over cycles 2..=3 (m), and the trajectory's points.
+fn travel(terrain: &Terrain, engine: &EngineConfig) -> ([f64; 2], Vec<[f64; 2]>) {
+    let imc = Formation::imc();
+    let gait = Gait::preset("fig9a", &imc).unwrap();
+    let period = gait.period();
+    let config = RunConfig {
+        cycles: 3.0,
+        dt: None,
+    };
+    let mut sim = Simulation::new(&imc, Box::new(gait), terrain, engine, config).unwrap();
+    sim.run(|_| true).unwrap();
+    let tr = &sim.trajectory;
+    let from = tr.t.iter().position(|&t| t >= period - 1e-9).unwrap();
+    let (a, b) = (tr.row(from)[0], tr.row(tr.len() - 1)[0]);
+    ([b[0] - a[0], b[1] - a[1]], tr.xy.clone())
+}
+
+#[test]
+fn a_level_height_field_is_flat_ground() {
+    let flat = TerrainSpec::default().build().unwrap();
+    let (_, a) = travel(&flat, &EngineConfig::default());
+    let (_, b) = travel(&on(field(|_, _| 0.0)), &EngineConfig::default());
+    let worst = a
+        .iter()
+        .zip(&b)
+        .map(|(p, q)| (p[0] - q[0]).hypot(p[1] - q[1]))
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-9, "{worst} m");
+}
+
+#[test]
+fn a_tilted_plane_field_moves_the_mesh_as_the_slope_does() {
+    // 5 degrees rising towards +Y_g, as a height field and as the exact slope.
+    let tan = 5f64.to_radians().tan();
+    let slope = TerrainSpec::from_toml("kind = \"slope\"\nangle_deg = 5\nuphill_deg = 90")
+        .unwrap()
+        .build()
+        .unwrap();
+    let flat = TerrainSpec::default().build().unwrap();
+    for engine in [EngineConfig::default(), EngineConfig::inertial()] {
+        let (f, _) = travel(&on(field(|_, y| tan * y)), &engine);
+        let (s, _) = travel(&slope, &engine);
+        let (l, _) = travel(&flat, &engine);
+        // What the slope changes, from either model, within 10 %: the field's distances
+        // are horizontal (the slope's lie in its plane, cos 5 deg = 0.996) and its
+        // friction stays horizontal.
+        let (df, ds) = ([f[0] - l[0], f[1] - l[1]], [s[0] - l[0], s[1] - l[1]]);
+        let change = ds[0].hypot(ds[1]);
+        assert!(change > 1e-3, "{engine:?}: the slope changes {change} m");
+        let gap = (df[0] - ds[0]).hypot(df[1] - ds[1]);
+        assert!(gap < 0.1 * change, "{gap} m against a change of {change} m");
+    }
+}
+
+#[test]
+fn gravel_slows_the_mesh_but_it_still_walks() {
+    let gravel =
+        TerrainSpec::from_toml("kind = \"gravel\"\nseed = 3\nrms_mm = 2\ncorrelation_mm = 20")
+            .unwrap()
+            .build()
+            .unwrap();
+    assert!(
+        gravel.name().contains("gravel (seed 3"),
+        "{}",
+        gravel.name()
+    );
+    let flat = TerrainSpec::default().build().unwrap();
+    let (g, _) = travel(&gravel, &EngineConfig::default());
+    let (l, _) = travel(&flat, &EngineConfig::default());
+    let (sg, sl) = (g[0].hypot(g[1]), l[0].hypot(l[1]));
+    assert!(
+        sg > 0.3 * sl && sg < 1.2 * sl,
+        "{sg} against {sl} m over two cycles"
+    );
+    assert!(sg != sl);
+}
+
+#[test]
+fn the_rapier_engine_refuses_a_height_field_by_name() {
+    let imc = Formation::imc();
+    let gait = Gait::preset("fig9a", &imc).unwrap();
+    let terrain = on(field(|_, _| 0.0));
+    let err = Simulation::new(
+        &imc,
+        Box::new(gait),
+        &terrain,
+        &EngineConfig::rapier(Drive::Servo),
+        RunConfig {
+            cycles: 1.0,
+            dt: None,
+        },
+    )
+    .err()
+    .expect("refused")
+    .to_string();
+    assert!(err.contains("height field"), "{err}");
+}
+
+#[test]
+fn height_field_specs_name_what_is_wrong() {
+    for (text, needle) in [
+        ("kind = \"heightfield\"\ncell_mm = 5", "`file`"),
+        (
+            "kind = \"heightfield\"\nfile = \"nowhere.csv\"\ncell_mm = 5",
+            "nowhere.csv",
+        ),
+        ("kind = \"gravel\"\nangle_deg = 3", "angle_deg"),
+        ("kind = \"gravel\"\ncell_mm = 0.01", "cell_mm"),
+        ("kind = \"gravel\"\nsize_mm = 100000", "size_mm"),
+        ("kind = \"flat\"\nseed = 2", "seed"),
+    ] {
+        let err = TerrainSpec::from_toml(text)
+            .unwrap()
+            .build()
+            .expect_err("refused")
+            .to_string();
+        assert!(err.contains(needle), "{text}: {err}");
+    }
+    // A CSV beside the terrain file.
+    let dir = std::env::temp_dir().join(format!("wormesh-hf-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("g.csv"), "0, 1, 2\n3, 4, 5\n").unwrap();
+    let mut spec =
+        TerrainSpec::from_toml("kind = \"heightfield\"\nfile = \"g.csv\"\ncell_mm = 10").unwrap();
+    spec.dir = Some(dir.clone());
+    let t = spec.build().unwrap();
+    assert!(
+        (t.height(0.0, 0.0) - 0.0025).abs() < 1e-12,
+        "{}",
+        t.height(0.0, 0.0)
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn the_gravel_example_builds_with_its_stated_statistics() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/gravel.toml");
+    let t = TerrainSpec::from_toml(&std::fs::read_to_string(path).unwrap())
+        .unwrap()
+        .build()
+        .unwrap();
+    assert!(
+        t.name().contains("2 mm RMS, 20 mm correlation"),
+        "{}",
+        t.name()
+    );
+    // Heights vary on the scale of the RMS across the mesh's footprint.
+    let h: Vec<f64> = (0..50)
+        .map(|k| t.height(-0.25 + 0.01 * k as f64, 0.1))
+        .collect();
+    let spread =
+        h.iter().cloned().fold(f64::MIN, f64::max) - h.iter().cloned().fold(f64::MAX, f64::min);
+    assert!(spread > 0.002 && spread < 0.02, "{spread} m");
+}
