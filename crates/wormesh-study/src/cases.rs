@@ -19,13 +19,26 @@ pub struct Case {
 }
 
 impl Case {
-    /// The gait of the case on `formation`.
+    /// The gait of the case on `formation`; its description names the overrides (other
+    /// than the name) after the preset's, which they may contradict (`beta = 1.5pi`,
+    /// overridden: `beta=pi`).
     pub fn gait(&self, formation: &Formation) -> Result<Gait, StudyError> {
         let mut spec = presets::spec("preset", self.preset)?;
         for s in self.sets {
             spec.set(s)?;
         }
-        Ok(Gait::resolve(&spec, formation)?)
+        let mut gait = Gait::resolve(&spec, formation)?;
+        let overrides: Vec<&str> = self
+            .sets
+            .iter()
+            .copied()
+            .filter(|s| !s.starts_with("name="))
+            .collect();
+        if !overrides.is_empty() {
+            gait.description =
+                format!("{}, overridden: {}", gait.description, overrides.join(", "));
+        }
+        Ok(gait)
     }
 }
 
@@ -38,7 +51,8 @@ pub const CASES: &[Case] = &[
     Case { name: "sigma-flipped", preset: "fig9a", sets: &["sigma=1.5pi", "name=sigma-flipped"], paper: "Fig. 9f: sigma = 1.5 pi moves towards X > 0, sigma = 0.5 pi towards X < 0" },
     Case { name: "table2", preset: "table2", sets: &[], paper: "Table 2, Figs. 11-12 (prototype): straight, transverse, 2.5 mm/s" },
     Case { name: "table3", preset: "table3", sets: &[], paper: "Table 3, Figs. 13-14 (prototype): v_x = 4.13, v_y = 1.53 mm/s (200 mm in x, 100 mm in y)" },
-    Case { name: "table4", preset: "table4", sets: &[], paper: "Table 4, Figs. 15-16 (prototype): turns, steering radius 1860 mm" },
+    Case { name: "table4", preset: "table4", sets: &[], paper: "Table 4, Figs. 15-16 (prototype): turns, steering radius 1860 mm; beta = 1.5 pi as in the captions of Figs. 15-16 (the preset)" },
+    Case { name: "table4-beta-pi", preset: "table4", sets: &["beta=pi", "name=table4-beta-pi"], paper: "Table 4 (prototype) with the table's i*beta column, beta = pi (the captions of Figs. 15-16 give 1.5 pi, case table4): turns, steering radius 1860 mm" },
 ];
 
 /// The extra runs the claims need beside the paper's cases.

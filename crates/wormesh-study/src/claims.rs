@@ -1,6 +1,6 @@
-//! The paper's claims C1-C7 (docs/model.md, "5. The paper's claims"), written once: the
-//! tests of every engine and `wormesh reproduce` check them with the same code and the
-//! same thresholds.
+//! The paper's claims C1-C7 (docs/model.md, "5. The paper's claims") and the
+//! Discussion's figures F1-F2, written once: the tests of every engine and `wormesh
+//! reproduce` check them with the same code and the same thresholds.
 
 use crate::source::{Outcome, Source};
 
@@ -37,6 +37,16 @@ pub const PROTOTYPE: [(&str, f64); 4] = [
     ("table4 turning radius (mm)", 1860.0),
 ];
 
+/// The Discussion's omnidirectional against translational speed: "The average velocity of
+/// omnidirectional gait is 76% higher than that of the translational gait", 4.4 against
+/// 2.5 mm/s (Table 3's |v| against Table 2's speed).
+pub const OMNI_OVER_TRANSLATIONAL: f64 = 1.76;
+
+/// The Discussion's pedal wave speed of the earlier WORMESH-II work (the paper's [7]),
+/// mm/s: "sidewinding omnidirectional motion was higher by 57% (2.5mms^-1 and 2.8mms^-1
+/// respectively)".
+pub const PEDAL_WAVE_SPEED: f64 = 2.8;
+
 /// One claim checked against one source (or against the engines together, for C6).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ClaimCheck {
@@ -64,6 +74,24 @@ fn ratio(a: f64, b: f64) -> f64 {
     } else {
         f64::INFINITY
     }
+}
+
+/// A measured figure against the paper's: its relative error and `NAME GOT (paper WANT,
+/// +E %)`, the form of C7 and the Discussion figures.
+fn versus(name: &str, got: f64, want: f64) -> (f64, String) {
+    let e = (got - want) / want;
+    (
+        e,
+        format!("{name} {got:.2} (paper {want}, {:+.0} %)", 100.0 * e),
+    )
+}
+
+/// `held when ... within 25 %`, the tolerance of C7 and the Discussion figures.
+fn within_tolerance(what: &str) -> String {
+    format!(
+        "held when {what} within {:.0} %",
+        100.0 * PROTOTYPE_TOLERANCE
+    )
 }
 
 /// The angle of the motion from the chains, degrees (0: along them, 90: across).
@@ -174,33 +202,107 @@ pub fn c6(fig9a: &Outcome, fig9d: &Outcome) -> (bool, String) {
     )
 }
 
-/// C7 on one engine: the prototype's figures within [`PROTOTYPE_TOLERANCE`].
-pub fn c7(table2: &Outcome, table3: &Outcome, table4: &Outcome) -> (bool, String) {
+/// C7 on one engine: the prototype's figures within [`PROTOTYPE_TOLERANCE`], table4 with
+/// the captions' beta = 1.5 pi (`table4`, the preset). Table 4's own i*beta column gives
+/// beta = pi (`table4_beta_pi`): its radius is compared with the prototype's too and
+/// reported, but does not decide the claim (the preset follows the captions,
+/// docs/specs.md).
+pub fn c7(
+    table2: &Outcome,
+    table3: &Outcome,
+    table4: &Outcome,
+    table4_beta_pi: Option<&Outcome>,
+) -> (bool, String) {
+    let radius = |o: &Outcome| o.turning_radius.map(mm).unwrap_or(f64::INFINITY);
     let got = [
         mm(table2.speed()),
         mm(table3.v[0].abs()),
         mm(table3.v[1].abs()),
-        table4.turning_radius.map(mm).unwrap_or(f64::INFINITY),
+        radius(table4),
     ];
-    let errors: Vec<f64> = got
+    let checked: Vec<(f64, String)> = got
         .iter()
         .zip(PROTOTYPE)
-        .map(|(g, (_, want))| (g - want) / want)
+        .map(|(g, (name, want))| versus(name, *g, want))
         .collect();
-    let text = got
-        .iter()
-        .zip(PROTOTYPE)
-        .zip(&errors)
-        .map(|((g, (name, want)), e)| format!("{name} {g:.2} (paper {want}, {:+.0} %)", 100.0 * e))
-        .collect::<Vec<_>>()
-        .join("; ");
+    let mut text: Vec<String> = checked.iter().map(|c| c.1.clone()).collect();
+    if let Some(t) = text.last_mut() {
+        t.push_str(" with beta = 1.5 pi (the captions of Figs. 15-16, case table4)");
+    }
+    if let Some(o) = table4_beta_pi {
+        let (name, want) = PROTOTYPE[3];
+        text.push(format!(
+            "{} with beta = pi (the table's i*beta column, case table4-beta-pi; not counted)",
+            versus(name, radius(o), want).1
+        ));
+    }
     (
-        errors.iter().all(|e| e.abs() <= PROTOTYPE_TOLERANCE),
+        checked.iter().all(|c| c.0.abs() <= PROTOTYPE_TOLERANCE),
         format!(
-            "{text}; held when all are within {:.0} %",
-            100.0 * PROTOTYPE_TOLERANCE
+            "{}; {}",
+            text.join("; "),
+            within_tolerance("table2, table3 and table4 with beta = 1.5 pi are")
         ),
     )
+}
+
+/// The Discussion's first figure on one engine: the omnidirectional gait's speed (table3,
+/// |v|) over the translational's (table2), against the paper's [`OMNI_OVER_TRANSLATIONAL`]
+/// within [`PROTOTYPE_TOLERANCE`].
+pub fn omni_over_translational(table2: &Outcome, table3: &Outcome) -> (bool, String) {
+    let got = ratio(table3.speed(), table2.speed());
+    let (e, text) = versus("speed ratio table3 / table2", got, OMNI_OVER_TRANSLATIONAL);
+    (
+        e.abs() <= PROTOTYPE_TOLERANCE,
+        format!(
+            "{text}: {:.3} / {:.3} mm/s = {got:.3}, paper 4.4 / 2.5 mm/s (\"76 % higher\"); {}",
+            mm(table3.speed()),
+            mm(table2.speed()),
+            within_tolerance("the ratio is")
+        ),
+    )
+}
+
+/// The Discussion's second figure on one engine: the pedal wave's speed (the `pedal`
+/// preset, Fig. 9f's A_h = 0) against the earlier work's [`PEDAL_WAVE_SPEED`] within
+/// [`PROTOTYPE_TOLERANCE`].
+pub fn pedal_wave_speed(pedal: &Outcome) -> (bool, String) {
+    let (e, text) = versus("pedal speed (mm/s)", mm(pedal.speed()), PEDAL_WAVE_SPEED);
+    (
+        e.abs() <= PROTOTYPE_TOLERANCE,
+        format!(
+            "{text}; the paper's 2.8 mm/s is the prototype's pedal wave of its reference [7], whose \
+             gait this paper does not give: the preset is Fig. 9f's simulated pedal wave, not the \
+             prototype's; {}",
+            within_tolerance("the speed is")
+        ),
+    )
+}
+
+/// The Discussion's figures (F1: the omnidirectional gait 76 % faster than the
+/// translational, F2: the earlier pedal wave's 2.8 mm/s) for every engine, checked as
+/// C7 is. They are reported beside the claims, not as claims: F1 follows from C7's
+/// figures and F2 compares a gait the paper does not specify. A figure whose runs are
+/// missing is left out.
+pub fn figures(sources: &[Source], get: &Lookup) -> Vec<ClaimCheck> {
+    let mut out = Vec::new();
+    for s in sources.iter().filter(|s| **s != Source::Kinematics) {
+        let mut push = |id, (held, text): (bool, String)| {
+            out.push(ClaimCheck {
+                id,
+                source: s.label().to_string(),
+                held,
+                text,
+            })
+        };
+        if let (Some(t2), Some(t3)) = (get("table2", s), get("table3", s)) {
+            push("F1", omni_over_translational(t2, t3));
+        }
+        if let Some(pedal) = get("pedal", s) {
+            push("F2", pedal_wave_speed(pedal));
+        }
+    }
+    out
 }
 
 /// C1-C7 with the measured figures: C1-C5 for every source, C6 once for the engines
@@ -271,7 +373,7 @@ pub fn check(sources: &[Source], get: &Lookup) -> Vec<ClaimCheck> {
         if let (Some(t2), Some(t3), Some(t4)) =
             (get("table2", s), get("table3", s), get("table4", s))
         {
-            let (held, text) = c7(t2, t3, t4);
+            let (held, text) = c7(t2, t3, t4, get("table4-beta-pi", s));
             push(
                 "C7",
                 s.label(),

@@ -65,6 +65,8 @@ pub struct Run {
     pub case: &'static str,
     /// The source.
     pub source: Source,
+    /// The gait's beta, rad (table4 runs with two).
+    pub beta: f64,
     /// What it measured.
     pub outcome: Outcome,
 }
@@ -76,6 +78,8 @@ pub struct Reproduction {
     pub runs: Vec<Run>,
     /// The claims, checked.
     pub claims: Vec<ClaimCheck>,
+    /// The Discussion's figures (F1, F2), checked ([`claims::figures`]).
+    pub figures: Vec<ClaimCheck>,
     /// The report written.
     pub report: PathBuf,
 }
@@ -118,6 +122,7 @@ pub fn measure(
             Ok(Some(Run {
                 case,
                 source: (*s).clone(),
+                beta: g.beta,
                 outcome,
             }))
         })
@@ -187,6 +192,7 @@ fn write_reproduction(
     let runs = measure(formation, &job.terrain, sources, &all, progress, cancel)?;
     let get = |name: &str, s: &Source| lookup(&runs, name, s);
     let claims = claims::check(sources, &get);
+    let discussion = claims::figures(sources, &get);
 
     let mut md = String::new();
     let w = |md: &mut String, line: String| {
@@ -216,20 +222,33 @@ fn write_reproduction(
             job.provenance.command.join(" "),
         ),
     );
-    w(&mut md, "## Claims\n".into());
-    for c in &claims {
-        let held = if c.held { "held" } else { "not held" };
-        w(
-            &mut md,
-            format!("- **{}** {held}: {}: {}", c.id, c.source, c.text),
-        );
+    for (title, checks) in [
+        ("## Claims\n", &claims),
+        (
+            "## Discussion figures\n\nF1: the omnidirectional gait 76 % faster than the translational; F2: the \
+             earlier pedal wave's 2.8 mm/s. Reported beside the claims, not counted by `--strict`.\n",
+            &discussion,
+        ),
+    ] {
+        w(&mut md, title.into());
+        for c in checks {
+            let held = if c.held { "held" } else { "not held" };
+            w(
+                &mut md,
+                format!("- **{}** {held}: {}: {}", c.id, c.source, c.text),
+            );
+        }
+        w(&mut md, String::new());
     }
-    w(&mut md, String::new());
     for c in CASES {
         let g = c.gait(formation)?;
         w(
             &mut md,
             format!("## {}\n\n{}. Paper: {}.\n", c.name, g.description, c.paper),
+        );
+        w(
+            &mut md,
+            format!("beta = {:.2} pi.\n", g.beta / std::f64::consts::PI),
         );
         w(&mut md, "| source | v_x | v_y | speed | direction (deg) | heading (deg/cycle) | turning radius (mm) | first ends (mm/cycle) | last ends (mm/cycle) | slip |".into());
         w(&mut md, "|---|---|---|---|---|---|---|---|---|---|".into());
@@ -315,8 +334,46 @@ fn write_reproduction(
     Ok(Reproduction {
         runs,
         claims,
+        figures: discussion,
         report,
     })
+}
+
+/// A claim or figure as JSON: `id`, `source`, `held`, `text`.
+fn check_json(c: &ClaimCheck) -> serde_json::Value {
+    serde_json::json!({"id": c.id, "source": c.source, "held": c.held, "text": c.text})
+}
+
+impl Reproduction {
+    /// The reproduction as one JSON object (`reproduce --json`, docs/outputs.md): `report`,
+    /// `claims`, `figures`, and `runs` (every case on every source: `case`, `source`,
+    /// `beta_pi`, `v_x_mm_s`, `v_y_mm_s`, `speed_mm_s`, `heading_deg_per_cycle`,
+    /// `turning_radius_mm`, null when straight).
+    pub fn to_json(&self) -> serde_json::Value {
+        let runs: Vec<serde_json::Value> = self
+            .runs
+            .iter()
+            .map(|r| {
+                let o = &r.outcome;
+                serde_json::json!({
+                    "case": r.case,
+                    "source": r.source.name(),
+                    "beta_pi": r.beta / std::f64::consts::PI,
+                    "v_x_mm_s": mm(o.v[0]),
+                    "v_y_mm_s": mm(o.v[1]),
+                    "speed_mm_s": mm(o.speed()),
+                    "heading_deg_per_cycle": o.heading_per_cycle.to_degrees(),
+                    "turning_radius_mm": o.turning_radius.map(mm),
+                })
+            })
+            .collect();
+        serde_json::json!({
+            "report": self.report.display().to_string(),
+            "claims": self.claims.iter().map(check_json).collect::<Vec<_>>(),
+            "figures": self.figures.iter().map(check_json).collect::<Vec<_>>(),
+            "runs": runs,
+        })
+    }
 }
 
 /// The corner CMs and the CM nearest the centre of `formation`, the bodies its path

@@ -80,3 +80,31 @@ fn a_claim_that_fails_is_reported_not_held() {
     assert!(!c2.held, "{}", c2.text);
     assert!(c2.text.contains("fig9e"), "{}", c2.text);
 }
+
+/// An outcome moving at `v` (mm/s) without turning.
+fn moving(v: [f64; 2]) -> wormesh_study::Outcome {
+    wormesh_study::Outcome {
+        v: [v[0] * 1e-3, v[1] * 1e-3],
+        heading_per_cycle: 0.0,
+        turning_radius: None,
+        ends: [0.0; 2],
+        slip: None,
+        frame_heading: 0.0,
+        trajectory: Default::default(),
+    }
+}
+
+#[test]
+fn discussion_figures_follow_the_speeds_and_a_still_gait_is_not_held() {
+    // The paper's own figures hold F1 and F2.
+    let (held, text) =
+        claims::omni_over_translational(&moving([-2.5, 0.0]), &moving([-4.13, 1.53]));
+    assert!(held, "{text}");
+    assert!(text.contains("= 1.762"), "{text}");
+    assert!(claims::pedal_wave_speed(&moving([0.0, 2.8])).0);
+    // 26 % off is outside the tolerance.
+    assert!(!claims::pedal_wave_speed(&moving([0.0, 2.8 * 1.26])).0);
+    // A translational gait that does not move: an infinite ratio, not held, no panic.
+    let (held, text) = claims::omni_over_translational(&moving([0.0, 0.0]), &moving([-4.13, 1.53]));
+    assert!(!held && text.contains("inf"), "{text}");
+}

@@ -30,7 +30,8 @@ pub struct Args {
     /// Exit non-zero when a claim is not held (C1-C5 by any source, C6, C7).
     #[arg(long)]
     pub strict: bool,
-    /// Print one JSON object (the report, every claim) instead of the text.
+    /// Print one JSON object (the report, every claim and Discussion figure, every run)
+    /// instead of the text.
     #[arg(long)]
     pub json: bool,
 }
@@ -74,17 +75,9 @@ pub fn run(args: &Args) -> Result<()> {
     };
     let r = reproduce(&job, &Bar::new(args.json), &cancel())?;
     if args.json {
-        let claims: Vec<serde_json::Value> = r
-            .claims
-            .iter()
-            .map(|c| serde_json::json!({"id": c.id, "source": c.source, "held": c.held, "text": c.text}))
-            .collect();
-        say!(
-            "{}",
-            serde_json::json!({"report": r.report.display().to_string(), "claims": claims})
-        );
+        say!("{}", r.to_json());
     } else {
-        for c in &r.claims {
+        for c in r.claims.iter().chain(&r.figures) {
             let held = if c.held { "held" } else { "NOT held" };
             say!("{} {held}: {}: {}", c.id, c.source, c.text);
         }
