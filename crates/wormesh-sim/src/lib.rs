@@ -67,4 +67,4 @@ pub mod terrain;
 pub use engine::shape::BodyModel;
 pub use engine::{Engine, EngineConfig};
 pub use simulation::{ContactStats, Diagnostics, JointStats, RunConfig, SimError, Simulation};
-pub use terrain::{HeightField, Slope, Terrain, TerrainSpec};
+pub use terrain::{FrictionPatch, HeightField, Slope, Terrain, TerrainSpec};

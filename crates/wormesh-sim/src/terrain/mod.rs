@@ -58,6 +58,23 @@ pub struct Slope {
     pub uphill: f64,
 }
 
+/// A rectangle of the ground with its own friction coefficient.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrictionPatch {
+    /// X_g range, m (from, to).
+    pub x: [f64; 2],
+    /// Y_g range, m (from, to).
+    pub y: [f64; 2],
+    /// Coulomb coefficient on it.
+    pub friction: f64,
+}
+
+impl FrictionPatch {
+    fn contains(&self, x: f64, y: f64) -> bool {
+        (self.x[0]..=self.x[1]).contains(&x) && (self.y[0]..=self.y[1]).contains(&y)
+    }
+}
+
 /// What an engine needs of the ground: geometry, friction, contact law, and gravity in
 /// the terrain's frame (on a slope the frame lies in the slope's plane, so the ground
 /// is z = 0 and gravity leans downhill: exact for a plane).
@@ -68,6 +85,7 @@ pub struct Terrain {
     contact: Box<dyn ContactModel>,
     slip_scale: f64,
     slope: Option<Slope>,
+    patches: Vec<FrictionPatch>,
 }
 
 impl Terrain {
@@ -85,7 +103,19 @@ impl Terrain {
             contact,
             slip_scale,
             slope: None,
+            patches: Vec::new(),
         }
+    }
+
+    /// The same ground with friction `patches` over its coefficient (where patches
+    /// overlap, the last one listed).
+    pub fn with_patches(self, patches: Vec<FrictionPatch>) -> Self {
+        Self { patches, ..self }
+    }
+
+    /// The friction patches.
+    pub fn patches(&self) -> &[FrictionPatch] {
+        &self.patches
     }
 
     /// The same ground laid on a plane `slope` (its own frame: the ground's z = 0 is the
@@ -117,6 +147,17 @@ impl Terrain {
 
     /// A name for reports.
     pub fn name(&self) -> String {
+        let name = self.ground_name();
+        match self.patches.len() {
+            0 => name,
+            n => format!(
+                "{name}, {n} friction patch{}",
+                if n == 1 { "" } else { "es" }
+            ),
+        }
+    }
+
+    fn ground_name(&self) -> String {
         match self.slope {
             None => format!("{} (mu = {})", self.ground.name(), self.friction),
             Some(s) => {
@@ -150,14 +191,27 @@ impl Terrain {
         [-normal * g[0], -normal * g[1]]
     }
 
-    /// Friction coefficient at (x, y).
-    pub fn friction(&self, _x: f64, _y: f64) -> f64 {
-        self.friction
+    /// Friction coefficient at (x, y): the last patch holding the point, else the
+    /// ground's.
+    pub fn friction(&self, x: f64, y: f64) -> f64 {
+        self.patches
+            .iter()
+            .rev()
+            .find(|p| p.contains(x, y))
+            .map_or(self.friction, |p| p.friction)
     }
 
     /// The friction coefficient if it is the same everywhere.
     pub fn uniform_friction(&self) -> Option<f64> {
-        Some(self.friction)
+        self.patches.is_empty().then_some(self.friction)
+    }
+
+    /// The largest friction coefficient anywhere.
+    pub fn max_friction(&self) -> f64 {
+        self.patches
+            .iter()
+            .map(|p| p.friction)
+            .fold(self.friction, f64::max)
     }
 
     /// The ground's geometry.

@@ -1,6 +1,6 @@
 //! The terrain spec (TOML).
 
-use super::{Flat, Ground, HeightField, Slope, Terrain};
+use super::{Flat, FrictionPatch, Ground, HeightField, Slope, Terrain};
 use crate::contact::Coulomb;
 use serde::Deserialize;
 use wormesh_core::error::{check_range, SpecError};
@@ -41,6 +41,9 @@ pub struct TerrainSpec {
     /// Gravel: side of the square it covers, centred on the origin, mm, in [100, 20000]
     /// (default 3000).
     pub size_mm: Option<f64>,
+    /// Friction patches, `[[patch]]` tables: `x_mm = [from, to]`, `y_mm = [from, to]`,
+    /// `friction` (at most [`MAX_PATCHES`]; where they overlap, the last listed).
+    pub patch: Option<Vec<PatchSpec>>,
     /// Where `file` is looked for (the terrain file's folder; set by its reader).
     #[serde(skip)]
     pub dir: Option<std::path::PathBuf>,
@@ -59,10 +62,65 @@ pub struct TerrainSpec {
     pub slip_scale_mm_s: Option<f64>,
 }
 
+/// Most friction patches.
+pub const MAX_PATCHES: usize = 1000;
+
+/// One friction patch as written: a rectangle of the ground (mm) and its coefficient.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PatchSpec {
+    /// X_g range, mm.
+    pub x_mm: [f64; 2],
+    /// Y_g range, mm.
+    pub y_mm: [f64; 2],
+    /// Coulomb coefficient on it.
+    pub friction: f64,
+}
+
 /// Largest height field file read, bytes.
 pub const MAX_FILE_BYTES: u64 = 64 << 20;
 
 impl TerrainSpec {
+    /// The friction patches, checked: finite ranges from low to high, coefficients in
+    /// [0.001, 10], at most [`MAX_PATCHES`].
+    fn patches(&self) -> Result<Vec<FrictionPatch>, SpecError> {
+        let specs = self.patch.as_deref().unwrap_or_default();
+        if specs.len() > MAX_PATCHES {
+            return Err(SpecError::invalid(
+                "patch",
+                format!("{} patches", specs.len()),
+                format!("at most {MAX_PATCHES}"),
+            ));
+        }
+        specs
+            .iter()
+            .enumerate()
+            .map(|(k, p)| {
+                for (axis, r) in [("x_mm", p.x_mm), ("y_mm", p.y_mm)] {
+                    if !(r.iter().all(|v| v.is_finite()) && r[0] < r[1]) {
+                        return Err(SpecError::invalid(
+                            format!("patch {}: {axis}", k + 1),
+                            format!("{r:?}"),
+                            "[from, to] with from < to, finite (mm)",
+                        ));
+                    }
+                }
+                let friction = check_range(
+                    &format!("patch {}: friction", k + 1),
+                    p.friction,
+                    1e-3,
+                    10.0,
+                    "",
+                )?;
+                Ok(FrictionPatch {
+                    x: [p.x_mm[0] * 1e-3, p.x_mm[1] * 1e-3],
+                    y: [p.y_mm[0] * 1e-3, p.y_mm[1] * 1e-3],
+                    friction,
+                })
+            })
+            .collect()
+    }
+
     /// The ground of `kind`: the plane, a height field's file read, or gravel generated.
     fn ground(&self, kind: &str) -> Result<Box<dyn Ground>, SpecError> {
         let cell = |default: Option<f64>| -> Result<f64, SpecError> {
@@ -235,6 +293,8 @@ impl TerrainSpec {
             }),
             slip * 1e-3,
         );
+        let patches = self.patches()?;
+        let terrain = terrain.with_patches(patches);
         Ok(match slope {
             Some(s) => terrain.on_slope(s),
             None => terrain,

@@ -64,7 +64,8 @@ impl Engine for QuasiStatic<'_> {
         // Friction holds the whole mesh against at most mu m g cos a: a steeper slope
         // slides it away, which no quasi-static step can follow.
         let terrain = self.body.terrain;
-        if let (Some(slope), Some(mu)) = (terrain.slope(), terrain.uniform_friction()) {
+        if let Some(slope) = terrain.slope() {
+            let mu = terrain.max_friction();
             if slope.angle.tan() >= mu {
                 return Err(SimError::Config {
                     field: "terrain".into(),
@@ -156,6 +157,18 @@ impl Engine for QuasiStatic<'_> {
                 let [fx, fy] = terrain.normal_push(x_mid + o.x, y_mid + o.y, n);
                 pull += Vector3::new(fx, fy, o.x * fy - o.y * fx);
             }
+        }
+        let holds: f64 = contacts.iter().map(|c| c.load).sum();
+        if pull.xy().norm() > 0.0 && pull.xy().norm() >= holds {
+            return Err(SimError::unstable(
+                t_mid,
+                format!(
+                    "the mesh slides: the pull along the ground ({:.3} N) is more than its \
+                     friction holds ({holds:.3} N); the quasi-static mode cannot follow a \
+                     slide (--engine shape-inertial or rapier can)",
+                    pull.xy().norm()
+                ),
+            ));
         }
         let (nu, _) = min_dissipation(law, &contacts, pull, self.twist, self.eps_min)
             .ok_or_else(|| SimError::unstable(t_mid, "no friction balance (no loaded contact)"))?;
