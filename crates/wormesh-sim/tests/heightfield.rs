@@ -186,3 +186,33 @@ fn the_gravel_example_builds_with_its_stated_statistics() {
         h.iter().cloned().fold(f64::MIN, f64::max) - h.iter().cloned().fold(f64::MAX, f64::min);
     assert!(spread > 0.002 && spread < 0.02, "{spread} m");
 }
+
+#[test]
+fn a_png_height_field_is_read_beside_the_terrain_file_with_its_scale() {
+    let dir = std::env::temp_dir().join(format!("wormesh-hf-png-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // 2 x 2 8-bit samples: the top row (north, +Y) white, the bottom black.
+    let mut bytes = Vec::new();
+    {
+        let mut enc = png::Encoder::new(&mut bytes, 2, 2);
+        enc.set_color(png::ColorType::Grayscale);
+        enc.set_depth(png::BitDepth::Eight);
+        let mut w = enc.write_header().unwrap();
+        w.write_image_data(&[255, 255, 0, 0]).unwrap();
+    }
+    std::fs::write(dir.join("g.png"), &bytes).unwrap();
+    let spec = |extra: &str| {
+        let mut s = TerrainSpec::from_toml(&format!(
+            "kind = \"heightfield\"\nfile = \"g.png\"\ncell_mm = 100\n{extra}"
+        ))
+        .unwrap();
+        s.dir = Some(dir.clone());
+        s.build()
+    };
+    let t = spec("height_scale_mm = 10").unwrap();
+    // Centred: the north row at Y = +50 mm is 10 mm high, the south one at -50 mm is 0.
+    assert!((t.height(0.0, 0.05) - 0.01).abs() < 1e-12 && t.height(0.0, -0.05).abs() < 1e-12);
+    let e = spec("").expect_err("no scale").to_string();
+    assert!(e.contains("height_scale_mm"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -125,6 +125,61 @@ impl HeightField {
         Self::new(file, origin, cell, (nx, ny), rows.concat())
     }
 
+    /// A field from a greyscale PNG (`file` names it in errors; 8 or 16 bits a sample):
+    /// a sample's height is its value over the full scale (255 or 65535) times `scale`
+    /// m; image row 0 is the largest Y (north up, as a map), columns along +X; spacing
+    /// `cell` m, centred on the origin unless `origin` (m) places the lower left node.
+    pub fn from_png(
+        file: &str,
+        bytes: &[u8],
+        cell: f64,
+        scale: f64,
+        origin: Option<[f64; 2]>,
+    ) -> Result<Self, SpecError> {
+        let bad = |why: String| SpecError::invalid("file", file, why);
+        let mut decoder = png::Decoder::new(bytes);
+        decoder.set_transformations(png::Transformations::IDENTITY);
+        let mut reader = decoder
+            .read_info()
+            .map_err(|e| bad(format!("a greyscale PNG ({e})")))?;
+        let (w, h) = (reader.info().width as usize, reader.info().height as usize);
+        for (side, n) in [("width", w), ("height", h)] {
+            if !(2..=MAX_NODES).contains(&n) {
+                return Err(bad(format!(
+                    "a PNG {side} of 2 to {MAX_NODES} pixels, not {n}"
+                )));
+            }
+        }
+        let mut buf = vec![0; reader.output_buffer_size()];
+        let frame = reader
+            .next_frame(&mut buf)
+            .map_err(|e| bad(format!("a readable PNG ({e})")))?;
+        let (colour, depth) = (frame.color_type, frame.bit_depth);
+        if colour != png::ColorType::Grayscale {
+            return Err(bad(format!("a greyscale PNG, not {colour:?}")));
+        }
+        let value = |k: usize| -> f64 {
+            match depth {
+                png::BitDepth::Sixteen => {
+                    f64::from(u16::from_be_bytes([buf[2 * k], buf[2 * k + 1]])) / 65535.0
+                }
+                _ => f64::from(buf[k]) / 255.0,
+            }
+        };
+        if !matches!(depth, png::BitDepth::Eight | png::BitDepth::Sixteen) {
+            return Err(bad(format!("8 or 16 bits a sample, not {depth:?}")));
+        }
+        // Rows from the bottom of the image up: +Y.
+        let heights = (0..w * h)
+            .map(|k| {
+                let (row, col) = (h - 1 - k / w, k % w);
+                value(row * w + col) * scale
+            })
+            .collect();
+        let origin = origin.unwrap_or([-0.5 * (w - 1) as f64 * cell, -0.5 * (h - 1) as f64 * cell]);
+        Self::new(file, origin, cell, (w, h), heights)
+    }
+
     /// Rough ground, an approximation of gravel: Gaussian heights of standard deviation
     /// `rms` m, correlated over `correlation` m (the autocorrelation falls to 1/e at that
     /// lag: white noise smoothed by a Gaussian of `correlation` / 2), on a square of side
@@ -334,5 +389,36 @@ mod tests {
         assert!((acf - (-1f64).exp()).abs() < 0.08, "{acf}");
         assert_eq!(HeightField::gravel(7, rms, corr, 1.0, cell).unwrap(), f);
         assert_ne!(HeightField::gravel(8, rms, corr, 1.0, cell).unwrap(), f);
+    }
+
+    /// A greyscale PNG of `w` x `h` 16-bit samples `v(col, row)` (row 0 at the top).
+    fn png16(w: u32, h: u32, v: impl Fn(u32, u32) -> u16) -> Vec<u8> {
+        let mut out = Vec::new();
+        {
+            let mut enc = png::Encoder::new(&mut out, w, h);
+            enc.set_color(png::ColorType::Grayscale);
+            enc.set_depth(png::BitDepth::Sixteen);
+            let mut writer = enc.write_header().unwrap();
+            let data: Vec<u8> = (0..h)
+                .flat_map(|r| (0..w).map(move |c| (c, r)))
+                .flat_map(|(c, r)| v(c, r).to_be_bytes())
+                .collect();
+            writer.write_image_data(&data).unwrap();
+        }
+        out
+    }
+
+    #[test]
+    fn a_png_is_read_north_up_at_its_scale() {
+        // 3 x 2: the top row full scale, the bottom row zero; 20 mm at full scale.
+        let bytes = png16(3, 2, |_, r| if r == 0 { u16::MAX } else { 0 });
+        let f = HeightField::from_png("g.png", &bytes, 0.01, 0.02, None).unwrap();
+        assert_eq!(f.size(), (3, 2));
+        // Row 0 of the image is the largest Y: +Y is up the slope.
+        assert!((f.height(0.0, f.origin()[1] + 0.01) - 0.02).abs() < 1e-12);
+        assert!(f.height(0.0, f.origin()[1]).abs() < 1e-12);
+        assert!((f.gradient(0.0, -0.001)[1] - 2.0).abs() < 1e-9);
+        let e = HeightField::from_png("g.png", b"not a png", 0.01, 0.02, None).unwrap_err();
+        assert!(e.to_string().contains("g.png"), "{e}");
     }
 }

@@ -32,6 +32,8 @@ pub struct TerrainSpec {
     /// Position of a height field's first node, mm [default: the grid centred on the
     /// origin].
     pub origin_mm: Option<[f64; 2]>,
+    /// A PNG height field's height at full scale (255 or 65535), mm, in (0, 1000].
+    pub height_scale_mm: Option<f64>,
     /// Gravel: the seed of its heights (the same seed gives the same ground).
     pub seed: Option<u64>,
     /// Gravel: standard deviation of the heights, mm, in [0, 50] (default 3).
@@ -150,8 +152,36 @@ impl TerrainSpec {
                         format!("at most {MAX_FILE_BYTES} bytes"),
                     ));
                 }
-                let text = std::fs::read_to_string(&path).map_err(io)?;
                 let origin = self.origin_mm.map(|o| [o[0] * 1e-3, o[1] * 1e-3]);
+                let png = path
+                    .extension()
+                    .is_some_and(|e| e.eq_ignore_ascii_case("png"));
+                if png {
+                    let scale = self.height_scale_mm.ok_or_else(|| {
+                        SpecError::invalid(
+                            "height_scale_mm",
+                            "missing",
+                            "a PNG's height at full scale in (0, 1000] mm",
+                        )
+                    })?;
+                    let scale = check_range("height_scale_mm", scale, 1e-3, 1000.0, "mm")? * 1e-3;
+                    let bytes = std::fs::read(&path).map_err(io)?;
+                    return Ok(Box::new(HeightField::from_png(
+                        &shown,
+                        &bytes,
+                        cell(None)?,
+                        scale,
+                        origin,
+                    )?));
+                }
+                if self.height_scale_mm.is_some() {
+                    return Err(SpecError::invalid(
+                        "height_scale_mm",
+                        "given with a CSV file",
+                        "only for a PNG height field (a CSV holds mm)",
+                    ));
+                }
+                let text = std::fs::read_to_string(&path).map_err(io)?;
                 Ok(Box::new(HeightField::from_csv(
                     &shown,
                     &text,
@@ -202,7 +232,12 @@ impl TerrainSpec {
         if !KINDS.contains(&kind) {
             return Err(SpecError::unknown("terrain kind", "kind", kind, &KINDS));
         }
-        let fields: [(&str, bool, &[&str]); 9] = [
+        let fields: [(&str, bool, &[&str]); 10] = [
+            (
+                "height_scale_mm",
+                self.height_scale_mm.is_some(),
+                &["heightfield"],
+            ),
             ("angle_deg", self.angle_deg.is_some(), &["slope"]),
             ("uphill_deg", self.uphill_deg.is_some(), &["slope"]),
             ("file", self.file.is_some(), &["heightfield"]),
