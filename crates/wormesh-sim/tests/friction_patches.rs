@@ -3,9 +3,9 @@
 //! ground the sigma = pi/2 symmetry keeps fig9a straight on the quasi-static engine; a
 //! patch of other friction under part of the mesh breaks it and the path curves.
 
+mod common;
 use wormesh_core::analysis::summarize;
 use wormesh_core::{Formation, Gait};
-use wormesh_sim::engine::rapier::Drive;
 use wormesh_sim::{EngineConfig, RunConfig, Simulation, Terrain, TerrainSpec};
 
 /// fig9a's heading change per cycle on `terrain`, rad (quasi-static, 3 cycles).
@@ -58,22 +58,7 @@ fn a_friction_patch_under_half_the_mesh_curves_fig9a() {
 
 #[test]
 fn the_rapier_engine_refuses_friction_patches_by_name() {
-    let imc = Formation::imc();
-    let gait = Gait::preset("fig9a", &imc).unwrap();
-    let t = half_grippy();
-    let err = Simulation::new(
-        &imc,
-        Box::new(gait),
-        &t,
-        &EngineConfig::rapier(Drive::Servo),
-        RunConfig {
-            cycles: 1.0,
-            dt: None,
-        },
-    )
-    .err()
-    .expect("refused")
-    .to_string();
+    let err = common::rapier_refusal(&half_grippy());
     assert!(err.contains("friction patches"), "{err}");
 }
 

@@ -4,10 +4,10 @@
 //! slope's rotated frame), gravel slows the mesh without stopping it, and the rapier
 //! engine refuses a height field by name.
 
-use wormesh_core::{Formation, Gait};
+mod common;
+
 use wormesh_sim::contact::Coulomb;
-use wormesh_sim::engine::rapier::Drive;
-use wormesh_sim::{EngineConfig, HeightField, RunConfig, Simulation, Terrain, TerrainSpec};
+use wormesh_sim::{EngineConfig, HeightField, Terrain, TerrainSpec};
 
 /// The default contact law and friction on `ground`.
 fn on(ground: HeightField) -> Terrain {
@@ -34,19 +34,8 @@ fn field(h: impl Fn(f64, f64) -> f64) -> HeightField {
 
 /// fig9a's COM travel over cycles 2..=3 (m), and the trajectory's points.
 fn travel(terrain: &Terrain, engine: &EngineConfig) -> ([f64; 2], Vec<[f64; 2]>) {
-    let imc = Formation::imc();
-    let gait = Gait::preset("fig9a", &imc).unwrap();
-    let period = gait.period();
-    let config = RunConfig {
-        cycles: 3.0,
-        dt: None,
-    };
-    let mut sim = Simulation::new(&imc, Box::new(gait), terrain, engine, config).unwrap();
-    sim.run(|_| true).unwrap();
-    let tr = &sim.trajectory;
-    let from = tr.t.iter().position(|&t| t >= period - 1e-9).unwrap();
-    let (a, b) = (tr.row(from)[0], tr.row(tr.len() - 1)[0]);
-    ([b[0] - a[0], b[1] - a[1]], tr.xy.clone())
+    let (d, tr) = common::fig9a_travel(terrain, engine, 3.0);
+    (d, tr.xy)
 }
 
 #[test]
@@ -111,22 +100,7 @@ fn gravel_slows_the_mesh_but_it_still_walks() {
 
 #[test]
 fn the_rapier_engine_refuses_a_height_field_by_name() {
-    let imc = Formation::imc();
-    let gait = Gait::preset("fig9a", &imc).unwrap();
-    let terrain = on(field(|_, _| 0.0));
-    let err = Simulation::new(
-        &imc,
-        Box::new(gait),
-        &terrain,
-        &EngineConfig::rapier(Drive::Servo),
-        RunConfig {
-            cycles: 1.0,
-            dt: None,
-        },
-    )
-    .err()
-    .expect("refused")
-    .to_string();
+    let err = common::rapier_refusal(&on(field(|_, _| 0.0)));
     assert!(err.contains("height field"), "{err}");
 }
 

@@ -3,6 +3,7 @@
 //! downhill, the engines agree on it, and a slope steeper than friction holds is refused
 //! by the quasi-static mode and slides on the inertial one.
 
+mod common;
 use wormesh_core::trajectory::Trajectory;
 use wormesh_core::{Formation, Gait};
 use wormesh_sim::engine::rapier::Drive;
@@ -17,19 +18,8 @@ fn slope(angle_deg: f64, uphill_deg: f64) -> Terrain {
     .unwrap()
 }
 
-/// The COM's net displacement over cycles 2..=`cycles` of fig9a, m, in the terrain's
-/// frame (the slope's plane), and the trajectory.
 fn travel(terrain: &Terrain, engine: &EngineConfig, cycles: f64) -> ([f64; 2], Trajectory) {
-    let imc = Formation::imc();
-    let gait = Gait::preset("fig9a", &imc).unwrap();
-    let period = gait.period();
-    let config = RunConfig { cycles, dt: None };
-    let mut sim = Simulation::new(&imc, Box::new(gait), terrain, engine, config).unwrap();
-    sim.run(|_| true).unwrap();
-    let tr = &sim.trajectory;
-    let from = tr.t.iter().position(|&t| t >= period - 1e-9).unwrap();
-    let (a, b) = (tr.row(from)[0], tr.row(tr.len() - 1)[0]);
-    ([b[0] - a[0], b[1] - a[1]], sim.trajectory)
+    common::fig9a_travel(terrain, engine, cycles)
 }
 
 /// fig9a's direction of motion on level ground, rad (from +X_g).

@@ -6,7 +6,8 @@
 use wormesh_core::analysis::{summarize, MotionSummary};
 use wormesh_core::trajectory::Trajectory;
 use wormesh_core::{Formation, Gait, GaitSequence, GaitSpec};
-use wormesh_sim::{EngineConfig, RunConfig, Simulation, TerrainSpec};
+use wormesh_sim::engine::rapier::Drive;
+use wormesh_sim::{EngineConfig, RunConfig, Simulation, Terrain, TerrainSpec};
 
 pub fn spec(preset: &str, sets: &[&str]) -> GaitSpec {
     let mut s = wormesh_core::gait::presets::spec("gait", preset).unwrap();
@@ -100,4 +101,43 @@ pub fn a_change_of_active_chains_runs_smoothly(engine: &EngineConfig, tolerance:
     let alone = run_preset(engine, "fig9a", &["active=x"], 4.0);
     let (x, y) = (displacement(&after, "COM"), displacement(&alone, "COM"));
     assert!((x - y).abs() < tolerance * y, "{x} vs {y} m per cycle");
+}
+
+/// The COM's net displacement over cycles 2..=`cycles` of fig9a on the 3x3 composition,
+/// m, in the terrain's frame, and the trajectory.
+pub fn fig9a_travel(
+    terrain: &Terrain,
+    engine: &EngineConfig,
+    cycles: f64,
+) -> ([f64; 2], Trajectory) {
+    let imc = Formation::imc();
+    let gait = Gait::preset("fig9a", &imc).unwrap();
+    let period = gait.period();
+    let config = RunConfig { cycles, dt: None };
+    let mut sim = Simulation::new(&imc, Box::new(gait), terrain, engine, config).unwrap();
+    sim.run(|_| true).unwrap();
+    let tr = &sim.trajectory;
+    let from = tr.t.iter().position(|&t| t >= period - 1e-9).unwrap();
+    let (a, b) = (tr.row(from)[0], tr.row(tr.len() - 1)[0]);
+    ([b[0] - a[0], b[1] - a[1]], sim.trajectory)
+}
+
+/// The rapier engine's (servos) refusal of fig9a on `terrain`, as text.
+pub fn rapier_refusal(terrain: &Terrain) -> String {
+    let imc = Formation::imc();
+    let gait = Gait::preset("fig9a", &imc).unwrap();
+    let run = RunConfig {
+        cycles: 1.0,
+        dt: None,
+    };
+    Simulation::new(
+        &imc,
+        Box::new(gait),
+        terrain,
+        &EngineConfig::rapier(Drive::Servo),
+        run,
+    )
+    .err()
+    .expect("refused")
+    .to_string()
 }
