@@ -206,6 +206,7 @@ pub fn engine_settings(engine: &EngineConfig, dt: Option<f64>) -> BTreeMap<Strin
             put("shape_samples", c.shape.shape_samples as f64);
             put("harmonics", c.shape.harmonics as f64);
             put("eps_min_m_s", c.eps_min);
+            put("reuse_cycles", f64::from(u8::from(c.reuse_cycles)));
         }
         EngineConfig::Inertial(c) => {
             put("shape_samples", c.shape_samples as f64);
@@ -410,6 +411,9 @@ pub struct SimulationSummary {
     pub loaded_contacts_range: [usize; 2],
     /// Largest loop-closure gap: the solved shapes' (shape engine) or the welds' (rapier), mm.
     pub closure_residual_mm: f64,
+    /// Steps the quasi-static mode took from the steady gait's cycle before instead of
+    /// solving them again (None for the other engines).
+    pub reused_steps: Option<usize>,
     /// RMS joint tracking error after the first cycle, degrees (rapier).
     pub joint_tracking_rms_deg: Option<f64>,
     /// Largest joint tracking error, degrees (rapier).

@@ -66,5 +66,7 @@ pub mod terrain;
 
 pub use engine::shape::BodyModel;
 pub use engine::{Engine, EngineConfig};
-pub use simulation::{ContactStats, Diagnostics, JointStats, RunConfig, SimError, Simulation};
+pub use simulation::{
+    ContactStats, Diagnostics, JointStats, RunConfig, SimError, Simulation, StepStats,
+};
 pub use terrain::{FrictionPatch, HeightField, Slope, Terrain, TerrainSpec};

@@ -79,6 +79,45 @@ pub struct ContactStats {
     pub steps: usize,
 }
 
+/// What one step adds to [`ContactStats`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepStats {
+    /// Load-weighted mean slip speed of the contacts, m/s; None with no load.
+    pub mean_slip: Option<f64>,
+    /// The body's horizontal speed, m/s.
+    pub speed: f64,
+    /// Smallest and largest normal force of a loaded contact point, N.
+    pub normal_range: Option<(f64, f64)>,
+    /// Contact points carrying load.
+    pub loaded: usize,
+    /// Deepest penetration, m.
+    pub depth: f64,
+}
+
+impl StepStats {
+    /// The figures of one step: every contact point's normal force and slip speed (N,
+    /// m/s), the body's horizontal speed (m/s) and the deepest penetration (m).
+    pub fn of(normals: &[f64], slips: &[f64], speed: f64, depth: f64) -> Self {
+        let total: f64 = normals.iter().sum();
+        let mean_slip = (total > 0.0)
+            .then(|| normals.iter().zip(slips).map(|(n, s)| n * s).sum::<f64>() / total);
+        let mut normal_range: Option<(f64, f64)> = None;
+        let mut loaded = 0;
+        for &n in normals.iter().filter(|n| **n > 0.0) {
+            loaded += 1;
+            let (lo, hi) = normal_range.unwrap_or((n, n));
+            normal_range = Some((lo.min(n), hi.max(n)));
+        }
+        Self {
+            mean_slip,
+            speed,
+            normal_range,
+            loaded,
+            depth,
+        }
+    }
+}
+
 impl Default for ContactStats {
     fn default() -> Self {
         Self {
@@ -96,20 +135,23 @@ impl ContactStats {
     /// Records one step: the normal force and slip speed of every contact point (N, m/s),
     /// the body's horizontal speed (m/s) and the deepest penetration (m).
     pub fn record(&mut self, normals: &[f64], slips: &[f64], speed: f64, depth: f64) {
-        let total: f64 = normals.iter().sum();
-        if total > 0.0 {
-            let mean: f64 = normals.iter().zip(slips).map(|(n, s)| n * s).sum::<f64>() / total;
+        self.record_step(&StepStats::of(normals, slips, speed, depth));
+    }
+
+    /// Records one step from its summary (an engine that reuses a step's solution
+    /// records the same figures again).
+    pub fn record_step(&mut self, step: &StepStats) {
+        if let Some(mean) = step.mean_slip {
             self.slip_sum += mean;
         }
-        self.speed_sum += speed;
-        let loaded = normals.iter().filter(|n| **n > 0.0).count();
-        for &n in normals.iter().filter(|n| **n > 0.0) {
-            self.normal_range.0 = self.normal_range.0.min(n);
-            self.normal_range.1 = self.normal_range.1.max(n);
+        self.speed_sum += step.speed;
+        if let Some((lo, hi)) = step.normal_range {
+            self.normal_range.0 = self.normal_range.0.min(lo);
+            self.normal_range.1 = self.normal_range.1.max(hi);
         }
-        self.contacts_range.0 = self.contacts_range.0.min(loaded);
-        self.contacts_range.1 = self.contacts_range.1.max(loaded);
-        self.max_depth = self.max_depth.max(depth);
+        self.contacts_range.0 = self.contacts_range.0.min(step.loaded);
+        self.contacts_range.1 = self.contacts_range.1.max(step.loaded);
+        self.max_depth = self.max_depth.max(step.depth);
         self.steps += 1;
     }
 
@@ -143,6 +185,9 @@ pub struct Diagnostics {
     pub closure_residual: Option<f64>,
     /// Joint tracking and weld gaps (joint-level engines).
     pub joints: Option<JointStats>,
+    /// Steps taken from a steady gait's cycle before instead of solved again (the
+    /// quasi-static mode on level ground of uniform friction).
+    pub reused_steps: Option<usize>,
 }
 
 /// A simulation run: drive it with [`Simulation::step`] until [`Simulation::done`].

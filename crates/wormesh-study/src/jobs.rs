@@ -282,6 +282,7 @@ fn run_simulation(
         max_sinkage_mm: mm(st.max_depth),
         loaded_contacts_range: [st.contacts_range.0, st.contacts_range.1],
         closure_residual_mm: mm(diagnostics.closure_residual.unwrap_or(0.0)),
+        reused_steps: diagnostics.reused_steps,
         joint_tracking_rms_deg: joints.map(|j| j.tracking_rms.to_degrees()),
         joint_tracking_max_deg: joints.map(|j| j.tracking_max.to_degrees()),
         loop_gap_rms_mm: joints.map(|j| mm(j.loop_gap_rms)),

@@ -470,6 +470,7 @@ impl Engine for Rapier<'_> {
                 loop_gap_rms: self.gap.rms(),
                 loop_gap_max: self.gap.max,
             }),
+            reused_steps: None,
         }
     }
 }

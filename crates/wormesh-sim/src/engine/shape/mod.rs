@@ -4,6 +4,7 @@
 //! or inertial ([`Inertial`]: Newton-Euler of the composite body).
 
 pub mod body_model;
+pub mod cycle_reuse;
 mod inertial;
 mod quasi_static;
 
@@ -44,6 +45,9 @@ pub struct QuasiStaticConfig {
     pub shape: ShapeConfig,
     /// Smallest friction regularisation of the friction balance, m/s.
     pub eps_min: f64,
+    /// Reuse a steady gait's steps from the cycle before once a whole cycle has repeated
+    /// (level ground of uniform friction only; [`cycle_reuse`]).
+    pub reuse_cycles: bool,
 }
 
 impl Default for QuasiStaticConfig {
@@ -51,6 +55,7 @@ impl Default for QuasiStaticConfig {
         Self {
             shape: ShapeConfig::default(),
             eps_min: 1e-9,
+            reuse_cycles: true,
         }
     }
 }
@@ -112,7 +117,7 @@ impl<'a> ShapeBody<'a> {
     fn diagnostics(&self) -> Diagnostics {
         Diagnostics {
             closure_residual: Some(self.models.closure_residual()),
-            joints: None,
+            ..Diagnostics::default()
         }
     }
 }

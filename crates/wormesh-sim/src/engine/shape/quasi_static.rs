@@ -1,17 +1,21 @@
 //! Quasi-static mode: at every step the body stands in vertical balance on its compliant
 //! contacts (height, roll, pitch), and its planar twist minimises the friction's
 //! dissipation (the horizontal force and moment balance). Midpoint rule in time, exact
-//! SE(2) steps.
+//! SE(2) steps. On level ground of uniform friction a steady gait's steps repeat from
+//! cycle to cycle once the motion is on its limit cycle, and are then reused
+//! ([`super::cycle_reuse`]).
 
+use super::cycle_reuse::{CycleCache, StepSolution};
 use super::{Part, QuasiStaticConfig, ShapeBody};
 use crate::contact::dissipation::{drift_velocities, min_dissipation, FrictionContact};
 use crate::contact::stance::{orientation, stand_with_rates, ContactBody};
 use crate::engine::Engine;
-use crate::simulation::{ContactStats, Diagnostics, SimError};
+use crate::simulation::{ContactStats, Diagnostics, SimError, StepStats};
 use crate::terrain::Terrain;
 use nalgebra::{Rotation3, Vector2, Vector3};
+use std::f64::consts::TAU;
 use wormesh_core::kinematics::{Pose2, Twist};
-use wormesh_core::schedule::GaitSchedule;
+use wormesh_core::schedule::{GaitSchedule, Segment};
 use wormesh_core::Formation;
 
 /// The shape engine's quasi-static mode.
@@ -24,6 +28,11 @@ pub struct QuasiStatic<'a> {
     mid_stance: Option<((f64, f64, f64), Vector3<f64>)>,
     /// World twist of the last step (V_X, V_Y, omega).
     twist: Vector3<f64>,
+    /// Whether steps may be reused from the cycle before: the settings allow it and the
+    /// ground is invariant under planar rigid motions (level, uniform friction).
+    reuse: bool,
+    /// The last cycle of steps of the steady gait in effect.
+    cycles: CycleCache,
 }
 
 impl<'a> QuasiStatic<'a> {
@@ -39,7 +48,72 @@ impl<'a> QuasiStatic<'a> {
             stance: (0.0, 0.0, 0.0),
             mid_stance: None,
             twist: Vector3::zeros(),
+            reuse: config.reuse_cycles
+                && terrain.slope().is_none()
+                && terrain.uniform_friction().is_some()
+                && terrain.ground().plane_height().is_some(),
+            cycles: CycleCache::default(),
         }
+    }
+
+    /// Steps taken from the cycle before so far.
+    pub fn reused_steps(&self) -> usize {
+        self.cycles.reused
+    }
+
+    /// The cycle slot of the step whose midpoint is at `t_mid` s, and the reduced master
+    /// phase there: None (and the cache emptied) unless one steady gait runs then and
+    /// the ground allows reuse.
+    fn cycle_slot(
+        &mut self,
+        schedule: &dyn GaitSchedule,
+        t_mid: f64,
+        dt: f64,
+    ) -> Option<(usize, f64)> {
+        if !self.reuse {
+            return None;
+        }
+        match schedule.segment(t_mid) {
+            Segment::Steady { gait, phase } if !schedule.halted(t_mid) => self
+                .cycles
+                .slot(gait, phase, dt)
+                .map(|slot| (slot, phase.rem_euclid(TAU))),
+            _ => {
+                self.cycles.clear();
+                None
+            }
+        }
+    }
+
+    /// Takes the step: the midpoint's twist `body` in the body's heading frame (and
+    /// `world` in the ground's) from the start pose; the midpoint's stance and its rate.
+    fn advance(
+        &mut self,
+        body: Twist,
+        world: Vector3<f64>,
+        theta_mid: f64,
+        (mid, rate): ((f64, f64, f64), Vector3<f64>),
+        dt: f64,
+    ) {
+        let rel = theta_mid - self.pose.theta;
+        let (sr, cr) = rel.sin_cos();
+        // Express the midpoint-frame twist in the start frame for Pose2::advanced.
+        let start_twist = Twist {
+            v_x: cr * body.v_x - sr * body.v_y,
+            v_y: sr * body.v_x + cr * body.v_y,
+            omega: body.omega,
+        };
+        self.pose = self.pose.advanced(&start_twist, dt);
+        self.twist = world;
+        self.mid_stance = Some((mid, rate));
+        // The stance at the end of the step, for the recorded orientation: the midpoint's
+        // carried on by its rate (the next step solves its own midpoint).
+        let half = 0.5 * dt;
+        self.stance = (
+            mid.0 + half * rate[0],
+            mid.1 + half * rate[1],
+            mid.2 + half * rate[2],
+        );
     }
 
     /// Planar pose (X, Y, heading of the body frame) and the body's full orientation.
@@ -90,7 +164,10 @@ impl Engine for QuasiStatic<'_> {
     }
 
     fn diagnostics(&self) -> Diagnostics {
-        self.body.diagnostics()
+        Diagnostics {
+            reused_steps: Some(self.cycles.reused),
+            ..self.body.diagnostics()
+        }
     }
 
     fn step(
@@ -104,6 +181,17 @@ impl Engine for QuasiStatic<'_> {
         let theta_mid = self.pose.theta + 0.5 * dt * self.twist[2];
         let x_mid = self.pose.x + 0.5 * dt * self.twist[0];
         let y_mid = self.pose.y + 0.5 * dt * self.twist[1];
+        let slot = self.cycle_slot(schedule, t_mid, dt);
+        if let Some(done) = slot.and_then(|(k, phase)| self.cycles.reusable(k, phase)) {
+            let [v_x, v_y, omega] = done.body;
+            let (sn, cs) = theta_mid.sin_cos();
+            let world = Vector3::new(cs * v_x - sn * v_y, sn * v_x + cs * v_y, omega);
+            let body = Twist { v_x, v_y, omega };
+            self.advance(body, world, theta_mid, (done.stance, done.stance_rate), dt);
+            stats.record_step(&done.stats);
+            self.cycles.reused += 1;
+            return Ok(());
+        }
         let ShapeBody {
             models,
             terrain,
@@ -130,7 +218,6 @@ impl Engine for QuasiStatic<'_> {
             .ok_or_else(|| {
                 SimError::unstable(t_mid, "no vertical balance (the mesh cannot stand)")
             })?;
-        self.mid_stance = Some(((s.z, s.roll, s.pitch), u_dot));
         let drifts = drift_velocities(&sample.points, &sample.point_rates, theta_mid, &s, &u_dot);
         let contacts: Vec<FrictionContact> = s
             .normals
@@ -173,7 +260,8 @@ impl Engine for QuasiStatic<'_> {
         let (nu, _) = min_dissipation(law, &contacts, pull, self.twist, self.eps_min)
             .ok_or_else(|| SimError::unstable(t_mid, "no friction balance (no loaded contact)"))?;
         let slips: Vec<f64> = contacts.iter().map(|c| c.slip(&nu).norm()).collect();
-        stats.record(&s.normals, &slips, nu[0].hypot(nu[1]), s.max_depth);
+        let step_stats = StepStats::of(&s.normals, &slips, nu[0].hypot(nu[1]), s.max_depth);
+        stats.record_step(&step_stats);
         // The twist in the body's heading frame at the midpoint, applied from the start pose.
         let (sn, cs) = theta_mid.sin_cos();
         let body = Twist {
@@ -181,30 +269,24 @@ impl Engine for QuasiStatic<'_> {
             v_y: -sn * nu[0] + cs * nu[1],
             omega: nu[2],
         };
-        let rel = theta_mid - self.pose.theta;
-        let (sr, cr) = rel.sin_cos();
-        // Express the midpoint-frame twist in the start frame for Pose2::advanced.
-        let start_twist = Twist {
-            v_x: cr * body.v_x - sr * body.v_y,
-            v_y: sr * body.v_x + cr * body.v_y,
-            omega: body.omega,
-        };
-        self.pose = self.pose.advanced(&start_twist, dt);
-        self.twist = nu;
         if s.max_depth > 0.5 * models.cm_size() {
             return Err(SimError::unstable(
                 t_mid,
                 "contacts sink deeper than half a CM: the ground is too soft",
             ));
         }
-        // The stance at the end of the step, for the recorded orientation: the midpoint's
-        // carried on by its rate (the next step solves its own midpoint).
-        let half = 0.5 * dt;
-        self.stance = (
-            s.z + half * u_dot[0],
-            s.roll + half * u_dot[1],
-            s.pitch + half * u_dot[2],
-        );
+        let mid = ((s.z, s.roll, s.pitch), u_dot);
+        if let Some((k, phase)) = slot {
+            let solution = StepSolution {
+                phase,
+                body: [body.v_x, body.v_y, body.omega],
+                stance: mid.0,
+                stance_rate: mid.1,
+                stats: step_stats,
+            };
+            self.cycles.store(k, solution);
+        }
+        self.advance(body, nu, theta_mid, mid, dt);
         if !self.pose.x.is_finite() || !self.pose.theta.is_finite() {
             return Err(SimError::unstable(t + dt, "non-finite pose"));
         }
