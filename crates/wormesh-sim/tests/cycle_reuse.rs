@@ -19,11 +19,12 @@ fn run(
     terrain: TerrainSpec,
     reuse: bool,
 ) -> (Trajectory, usize, usize) {
-    let f = Formation::imc();
     let engine = EngineConfig::QuasiStatic(QuasiStaticConfig {
         reuse_cycles: reuse,
         ..QuasiStaticConfig::default()
     });
+
+    let f = Formation::imc();
     let terrain = terrain.build().unwrap();
     let run = RunConfig { cycles, dt: None };
     let mut sim = Simulation::new(&f, schedule, &terrain, &engine, run).unwrap();

@@ -1,12 +1,14 @@
 //! Height fields and gravel (terrain `kind = "heightfield"` / `"gravel"`, docs/simulation.md,
 //! "Height fields") on the shape engine: a level field is flat ground, a tilted-plane
 //! field moves the mesh as the exact slope does (the small-slope contact law against the
-//! slope's rotated frame), gravel slows the mesh without stopping it, and the rapier
-//! engine refuses a height field by name.
+//! slope's rotated frame), gravel slows the mesh without stopping it; on the rapier
+//! engine (its height-field collider) a level field moves the mesh as the plane does, a
+//! tilted one as the slope does, and the mesh stops at the field's edge.
 
 mod common;
 
 use wormesh_sim::contact::Coulomb;
+use wormesh_sim::engine::rapier::Drive;
 use wormesh_sim::{EngineConfig, HeightField, Terrain, TerrainSpec};
 
 /// The default contact law and friction on `ground`.
@@ -60,7 +62,11 @@ fn a_tilted_plane_field_moves_the_mesh_as_the_slope_does() {
         .build()
         .unwrap();
     let flat = TerrainSpec::default().build().unwrap();
-    for engine in [EngineConfig::default(), EngineConfig::inertial()] {
+    for engine in [
+        EngineConfig::default(),
+        EngineConfig::inertial(),
+        EngineConfig::rapier(Drive::Servo),
+    ] {
         let (f, _) = travel(&on(field(|_, y| tan * y)), &engine);
         let (s, _) = travel(&slope, &engine);
         let (l, _) = travel(&flat, &engine);
@@ -99,9 +105,40 @@ fn gravel_slows_the_mesh_but_it_still_walks() {
 }
 
 #[test]
-fn the_rapier_engine_refuses_a_height_field_by_name() {
-    let err = common::rapier_refusal(&on(field(|_, _| 0.0)));
-    assert!(err.contains("height field"), "{err}");
+fn a_level_height_field_is_flat_ground_to_the_rapier_engine() {
+    // The grid's triangles against the half-space: the same ground, other contacts.
+    let rapier = EngineConfig::rapier(Drive::Servo);
+    let flat = TerrainSpec::default().build().unwrap();
+    let (a, _) = travel(&flat, &rapier);
+    let (b, _) = travel(&on(field(|_, _| 0.0)), &rapier);
+    let stride = a[0].hypot(a[1]);
+    let gap = (a[0] - b[0]).hypot(a[1] - b[1]);
+    assert!(stride > 0.02, "{stride} m over two cycles");
+    assert!(gap < 0.03 * stride, "{gap} m against {stride} m");
+}
+
+#[test]
+fn the_rapier_mesh_stops_at_the_edge_of_its_height_field() {
+    // A field 0.5 m a side: fig9a walks off it within a few cycles.
+    let (n, cell, o) = (51, 0.01, -0.25);
+    let small = HeightField::new("small", [o, o], cell, (n, n), vec![0.0; n * n]).unwrap();
+    let imc = wormesh_core::Formation::imc();
+    let gait = wormesh_core::Gait::preset("fig9a", &imc).unwrap();
+    let terrain = on(small);
+    let run = wormesh_sim::RunConfig {
+        cycles: 20.0,
+        dt: None,
+    };
+    let rapier = EngineConfig::rapier(Drive::Servo);
+    let mut sim = wormesh_sim::Simulation::new(&imc, Box::new(gait), &terrain, &rapier, run)
+        .expect("a level field is accepted");
+    let err = sim.run(|_| true).expect_err("walks off the field");
+    let text = err.to_string();
+    assert!(text.contains("edge of the height field"), "{text}");
+    assert!(
+        sim.trajectory.len() > 10,
+        "the steps before the edge are kept"
+    );
 }
 
 #[test]

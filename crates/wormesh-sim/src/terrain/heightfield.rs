@@ -328,6 +328,10 @@ impl Ground for HeightField {
     fn gradient(&self, x: f64, y: f64) -> [f64; 2] {
         self.sample(x, y).1
     }
+
+    fn height_field(&self) -> Option<&HeightField> {
+        Some(self)
+    }
 }
 
 #[cfg(test)]

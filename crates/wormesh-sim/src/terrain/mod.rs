@@ -26,6 +26,12 @@ pub trait Ground: Send + Sync + Debug {
     fn gradient(&self, _x: f64, _y: f64) -> [f64; 2] {
         [0.0, 0.0]
     }
+    /// The grid, if the ground is a height field (the joint-level engine builds its
+    /// collider from it).
+    fn height_field(&self) -> Option<&HeightField> {
+        None
+    }
+
     /// The height of the ground if it is one horizontal plane (what the joint-level
     /// engine can model so far), else None.
     fn plane_height(&self) -> Option<f64> {

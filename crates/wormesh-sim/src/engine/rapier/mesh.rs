@@ -80,11 +80,13 @@ fn build_order(formation: &Formation) -> Vec<usize> {
     order
 }
 
-/// Builds the flat mesh of `formation` standing on the ground plane z = 0 of friction
-/// `friction`, hinges in the roles of Y-chain gaits (see [`Mesh::set_active`]).
+/// Builds the flat mesh of `formation` standing `lift` m above the plane z = 0 on the
+/// ground `ground` of friction `friction`, hinges in the roles of Y-chain gaits (see
+/// [`Mesh::set_active`]).
 pub(super) fn build(
     world: &mut PhysicsWorld,
     formation: &Formation,
+    (ground, lift): (ColliderBuilder, f64),
     friction: f64,
     config: &RapierConfig,
 ) -> Mesh {
@@ -95,9 +97,7 @@ pub(super) fn build(
     let floor = InteractionGroups::new(Group::GROUP_2, Group::GROUP_1, InteractionTestMode::And);
     let ground_body = world.bodies.insert(RigidBodyBuilder::fixed());
     let ground = world.colliders.insert_with_parent(
-        ColliderBuilder::halfspace(nalgebra::Unit::new_unchecked(Vector::Z))
-            .friction(friction)
-            .collision_groups(floor),
+        ground.friction(friction).collision_groups(floor),
         ground_body,
         &mut world.bodies,
     );
@@ -111,7 +111,7 @@ pub(super) fn build(
         );
         handle
     };
-    let z0 = 0.5 * h;
+    let z0 = 0.5 * h + lift;
     let centre = |c: usize| {
         let p = formation.flat_position(c);
         Vector::new(p[0], p[1], z0)

@@ -12,6 +12,7 @@
 //! no continuous collision detection.
 
 mod actuation;
+mod ground;
 mod hinge;
 mod mesh;
 
@@ -150,6 +151,9 @@ pub struct Rapier<'a> {
     gap: Rms,
     hinge_states: Vec<HingeState>,
     last_com: Option<Vector>,
+    /// Where the height field ends ([x_min, x_max], [y_min, y_max]), m: the mesh stops
+    /// there (no ground beyond it).
+    extent: Option<([f64; 2], [f64; 2])>,
 }
 
 impl<'a> Rapier<'a> {
@@ -165,11 +169,21 @@ impl<'a> Rapier<'a> {
             value: terrain.name(),
             allowed: allowed.into(),
         };
-        if terrain.ground().plane_height() != Some(0.0) {
-            return Err(unsupported(
-                "flat ground (the joint-level engine has no height field yet)",
-            ));
-        }
+        // The mesh's half size about its centre, for where it starts on a height field.
+        let flat: Vec<[f64; 2]> = (0..formation.cells().len())
+            .map(|c| formation.flat_position(c))
+            .collect();
+        let half = formation.morphology.cm_size;
+        let footprint = [0, 1].map(|k| {
+            let (lo, hi) = flat
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+                    (lo.min(p[k]), hi.max(p[k]))
+                });
+            0.5 * (hi - lo) + half
+        });
+        let ground = ground::collider(terrain, footprint)
+            .ok_or_else(|| unsupported("level ground or a height field (a plane at z = 0)"))?;
         let friction = terrain.uniform_friction().ok_or_else(|| {
             unsupported("uniform friction (the joint-level engine has no friction patches yet)")
         })?;
@@ -198,15 +212,19 @@ impl<'a> Rapier<'a> {
         let zeta = damping / (2.0 * (stiffness * per_point).sqrt());
         p.static_contact_softness =
             SpringCoefficients::new(omega / std::f64::consts::TAU, zeta.max(0.05));
-        let mesh = mesh::build(&mut world, formation, friction, config);
+        let extent = ground.extent;
+        let mesh = mesh::build(
+            &mut world,
+            formation,
+            (ground.collider, ground.lift),
+            friction,
+            config,
+        );
         let centroid = |c: &[[f64; 2]]| {
             let n = c.len().max(1) as f64;
             let s = c.iter().fold([0.0, 0.0], |a, p| [a[0] + p[0], a[1] + p[1]]);
             [s[0] / n, s[1] / n]
         };
-        let flat: Vec<[f64; 2]> = (0..formation.cells().len())
-            .map(|c| formation.flat_position(c))
-            .collect();
         let o = centroid(&flat);
         let flat = flat.iter().map(|p| [p[0] - o[0], p[1] - o[1]]).collect();
         Ok(Self {
@@ -221,6 +239,7 @@ impl<'a> Rapier<'a> {
             gap: Rms::default(),
             hinge_states: Vec::new(),
             last_com: None,
+            extent,
         })
     }
 
@@ -422,6 +441,26 @@ impl Engine for Rapier<'_> {
                 t + dt,
                 "a module's position is not finite or it moves faster than 10 m/s",
             ));
+        }
+        if let Some(([x0, x1], [y0, y1])) = self.extent {
+            let off = self.mesh.cms.iter().any(|&b| {
+                let p = self.world.bodies[b].translation();
+                !(x0..=x1).contains(&p.x) || !(y0..=y1).contains(&p.y)
+            });
+            if off {
+                return Err(SimError::unstable(
+                    t + dt,
+                    format!(
+                        "the mesh reached the edge of the height field (x {:.0}..{:.0} mm, y \
+                         {:.0}..{:.0} mm): the joint-level engine has no ground beyond it; \
+                         make the field larger",
+                        x0 * 1e3,
+                        x1 * 1e3,
+                        y0 * 1e3,
+                        y1 * 1e3
+                    ),
+                ));
+            }
         }
         self.measure(schedule, t + dt);
         let (mut normals, mut slips) = (Vec::new(), Vec::new());

@@ -9,11 +9,14 @@
 //! step of the same steady gait at the same phase repeats, and the mode composes the
 //! stored steps instead of solving them again. A gait change, a halt, or a step that does
 //! not divide the period ends the reuse; the cache is rebuilt (and verified again) for
-//! the next steady gait.
+//! the next steady gait. (The inertial mode's cycles do not settle this closely: fig9a
+//! still differs by 5e-9 m/s from one cycle to the next after 20 cycles.)
 
 use crate::simulation::StepStats;
+use crate::terrain::Terrain;
 use nalgebra::Vector3;
 use std::f64::consts::TAU;
+use wormesh_core::schedule::{GaitSchedule, Segment};
 use wormesh_core::Gait;
 
 /// Largest difference of a step's body twist from the same phase's step a cycle before
@@ -24,6 +27,13 @@ pub const TWIST_TOLERANCE: f64 = 1e-10;
 /// Largest difference of a step's stance (m for the height, rad for roll and pitch)
 /// from the same phase's stance a cycle before.
 pub const STANCE_TOLERANCE: f64 = 1e-12;
+
+/// Whether `terrain` is the same at every planar pose: level, uniform friction.
+pub(crate) fn invariant_ground(terrain: &Terrain) -> bool {
+    terrain.slope().is_none()
+        && terrain.uniform_friction().is_some()
+        && terrain.ground().plane_height().is_some()
+}
 
 /// One quasi-static step's solution, all in the body's frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -41,19 +51,18 @@ pub(crate) struct StepSolution {
 }
 
 impl StepSolution {
-    /// Whether `self` repeats `earlier` (the same phase a cycle before).
+    /// Whether `self` repeats `earlier` (the same phase's step a cycle before).
     fn repeats(&self, earlier: &StepSolution) -> bool {
-        let twist = self
-            .body
-            .iter()
-            .zip(&earlier.body)
-            .all(|(a, b)| (a - b).abs() <= TWIST_TOLERANCE);
         let (a, b) = (self.stance, earlier.stance);
-        let stance = (a.0 - b.0).abs() <= STANCE_TOLERANCE
-            && (a.1 - b.1).abs() <= STANCE_TOLERANCE
-            && (a.2 - b.2).abs() <= STANCE_TOLERANCE;
-        twist && stance && same_phase(self.phase, earlier.phase)
+        same_phase(self.phase, earlier.phase)
+            && within(&self.body, &earlier.body, TWIST_TOLERANCE)
+            && within(&[a.0, a.1, a.2], &[b.0, b.1, b.2], STANCE_TOLERANCE)
     }
+}
+
+/// Whether every difference of `a` and `b` is within `tolerance`.
+fn within(a: &[f64], b: &[f64], tolerance: f64) -> bool {
+    a.iter().zip(b).all(|(x, y)| (x - y).abs() <= tolerance)
 }
 
 /// Two reduced phases within 1e-9 rad of each other (across 0 = 2 pi too).
@@ -71,6 +80,10 @@ pub(crate) struct CycleCache {
     slots: Vec<Option<StepSolution>>,
     /// Steps in a row that repeated the cycle before.
     repeated: usize,
+    /// Where the steps fall between the slots' grid points (the first step's fraction of a
+    /// step past the last one: 0 for steps at whole steps, 1/2 for midpoints), so that a
+    /// phase on the grid never falls on either side of a slot's boundary by rounding.
+    offset: Option<f64>,
     /// Steps taken from the cache so far.
     pub reused: usize,
 }
@@ -97,7 +110,28 @@ impl CycleCache {
             self.slots = vec![None; n];
         }
         let reduced = phase.rem_euclid(TAU);
-        Some(((reduced / TAU * n as f64).floor() as usize).min(n - 1))
+        let x = reduced / TAU * n as f64;
+        let offset = *self.offset.get_or_insert(x - x.floor());
+        Some(((x - offset).round() as usize) % n)
+    }
+
+    /// The slot of the step that evaluates the body at `t` s, and the reduced master
+    /// phase there: None (and the cache emptied) unless one steady gait runs then.
+    pub fn slot_at(
+        &mut self,
+        schedule: &dyn GaitSchedule,
+        t: f64,
+        dt: f64,
+    ) -> Option<(usize, f64)> {
+        match schedule.segment(t) {
+            Segment::Steady { gait, phase } if !schedule.halted(t) => self
+                .slot(gait, phase, dt)
+                .map(|slot| (slot, phase.rem_euclid(TAU))),
+            _ => {
+                self.clear();
+                None
+            }
+        }
     }
 
     /// The stored step of `slot`, once a whole cycle has repeated the one before, when it
@@ -121,6 +155,7 @@ impl CycleCache {
         self.gait = None;
         self.slots.clear();
         self.repeated = 0;
+        self.offset = None;
     }
 }
 
@@ -169,6 +204,32 @@ mod tests {
         assert_eq!(again.map(|s| s.body[0]), Some(1.0));
         // Another phase (a step that is not this slot's) is never served.
         assert!(cache.reusable(3, phase(3) + 0.1).is_none());
+    }
+
+    #[test]
+    fn steps_on_the_grid_keep_their_slot_from_cycle_to_cycle() {
+        // Phases at whole steps (t = k dt) round to either side of 2 pi m: each step of
+        // a later cycle still gets its own step's slot.
+        let imc = Formation::imc();
+        let gait = Gait::preset("fig9a", &imc).expect("preset");
+        let n = 200;
+        let dt = gait.period() / n as f64;
+        let mut cache = CycleCache::default();
+        let slots: Vec<usize> = (0..3 * n)
+            .map(|k| {
+                cache
+                    .slot(&gait, gait.w * (k as f64 * dt), dt)
+                    .expect("divides")
+            })
+            .collect();
+        for k in 0..n {
+            assert_eq!(slots[k], slots[k + n], "step {k}");
+            assert_eq!(slots[k], slots[k + 2 * n], "step {k}");
+        }
+        let mut distinct = slots[..n].to_vec();
+        distinct.sort_unstable();
+        distinct.dedup();
+        assert_eq!(distinct.len(), n);
     }
 
     #[test]

@@ -5,7 +5,7 @@
 //! cycle to cycle once the motion is on its limit cycle, and are then reused
 //! ([`super::cycle_reuse`]).
 
-use super::cycle_reuse::{CycleCache, StepSolution};
+use super::cycle_reuse::{invariant_ground, CycleCache, StepSolution};
 use super::{Part, QuasiStaticConfig, ShapeBody};
 use crate::contact::dissipation::{drift_velocities, min_dissipation, FrictionContact};
 use crate::contact::stance::{orientation, stand_with_rates, ContactBody};
@@ -13,9 +13,8 @@ use crate::engine::Engine;
 use crate::simulation::{ContactStats, Diagnostics, SimError, StepStats};
 use crate::terrain::Terrain;
 use nalgebra::{Rotation3, Vector2, Vector3};
-use std::f64::consts::TAU;
 use wormesh_core::kinematics::{Pose2, Twist};
-use wormesh_core::schedule::{GaitSchedule, Segment};
+use wormesh_core::schedule::GaitSchedule;
 use wormesh_core::Formation;
 
 /// The shape engine's quasi-static mode.
@@ -48,10 +47,7 @@ impl<'a> QuasiStatic<'a> {
             stance: (0.0, 0.0, 0.0),
             mid_stance: None,
             twist: Vector3::zeros(),
-            reuse: config.reuse_cycles
-                && terrain.slope().is_none()
-                && terrain.uniform_friction().is_some()
-                && terrain.ground().plane_height().is_some(),
+            reuse: config.reuse_cycles && invariant_ground(terrain),
             cycles: CycleCache::default(),
         }
     }
@@ -59,30 +55,6 @@ impl<'a> QuasiStatic<'a> {
     /// Steps taken from the cycle before so far.
     pub fn reused_steps(&self) -> usize {
         self.cycles.reused
-    }
-
-    /// The cycle slot of the step whose midpoint is at `t_mid` s, and the reduced master
-    /// phase there: None (and the cache emptied) unless one steady gait runs then and
-    /// the ground allows reuse.
-    fn cycle_slot(
-        &mut self,
-        schedule: &dyn GaitSchedule,
-        t_mid: f64,
-        dt: f64,
-    ) -> Option<(usize, f64)> {
-        if !self.reuse {
-            return None;
-        }
-        match schedule.segment(t_mid) {
-            Segment::Steady { gait, phase } if !schedule.halted(t_mid) => self
-                .cycles
-                .slot(gait, phase, dt)
-                .map(|slot| (slot, phase.rem_euclid(TAU))),
-            _ => {
-                self.cycles.clear();
-                None
-            }
-        }
     }
 
     /// Takes the step: the midpoint's twist `body` in the body's heading frame (and
@@ -181,7 +153,10 @@ impl Engine for QuasiStatic<'_> {
         let theta_mid = self.pose.theta + 0.5 * dt * self.twist[2];
         let x_mid = self.pose.x + 0.5 * dt * self.twist[0];
         let y_mid = self.pose.y + 0.5 * dt * self.twist[1];
-        let slot = self.cycle_slot(schedule, t_mid, dt);
+        let slot = self
+            .reuse
+            .then(|| self.cycles.slot_at(schedule, t_mid, dt))
+            .flatten();
         if let Some(done) = slot.and_then(|(k, phase)| self.cycles.reusable(k, phase)) {
             let [v_x, v_y, omega] = done.body;
             let (sn, cs) = theta_mid.sin_cos();
