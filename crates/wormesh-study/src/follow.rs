@@ -14,7 +14,7 @@ use wormesh_control::{
 use wormesh_core::angle::wrap_pi;
 use wormesh_core::kinematics::Pose2;
 use wormesh_core::{Formation, GaitSequence};
-use wormesh_export::plot::{self, LinePlot, Plot, Series};
+use wormesh_export::plot::{self, Axis, LinePlot, Marks, Pen, Plot, Series, Tick};
 use wormesh_export::summary::{
     engine_settings, write_json, FormationRecord, Provenance, TerrainRecord,
 };
@@ -495,15 +495,17 @@ fn run(
         .collect();
     let stem = job.out.join("path");
     let title = format!(
-        "{} of `{}` on {}, {}",
-        job.command,
-        job.path.name,
+        "Closed-loop sidewinding ({}): {}",
+        job.command, job.path.name
+    );
+    let subtitle = format!(
+        "{}, {}; a gait chosen each cycle from the velocity table",
         formation.name,
         job.engine.label()
     );
     for file in plot::write(
         &stem,
-        &plot_of(&title, &job.path, &sim, &path_samples, &outlines),
+        &plot_of(&title, &subtitle, &job.path, &sim, &path_samples, &outlines),
     )? {
         folder.wrote(&file)?;
     }
@@ -599,6 +601,7 @@ fn outline(points: &[[f64; 2]]) -> Vec<(f64, f64)> {
 
 fn plot_of(
     title: &str,
+    subtitle: &str,
     path: &Path,
     sim: &Simulation,
     samples: &[Pose2],
@@ -608,47 +611,50 @@ fn plot_of(
     let com: Vec<(f64, f64)> = (0..sim.trajectory.len())
         .map(|k| to_mm(&sim.trajectory.row(k)[0]))
         .collect();
-    let mut series = vec![
-        Series {
-            name: format!("commanded path ({})", path.name),
-            points: path.points.iter().map(to_mm).collect(),
-            mark_start: true,
-        },
-        Series {
-            name: "centre of mass".into(),
-            points: plot::decimate(&com),
-            mark_start: true,
-        },
-        Series {
-            name: "COM once a cycle (end: last dot)".into(),
-            points: samples.iter().map(|p| (p.x * 1e3, p.y * 1e3)).collect(),
-            mark_start: false,
-        },
-    ];
+    let cycle = samples.len().saturating_sub(1).max(1);
+    let every = if cycle <= 8 { 1 } else { 5 };
+    let mut series = vec![Series::line(
+        format!("commanded path ({})", path.name),
+        path.points.iter().map(to_mm).collect(),
+    )
+    .pen(Pen::Reference)
+    .dashed()];
     for (k, o) in outlines.iter().enumerate() {
         series.push(Series {
             name: if k == 0 {
-                "outline, every 4 cycles".into()
+                "mesh outline, every 4 cycles".into()
             } else {
                 String::new()
             },
             points: outline(o),
-            mark_start: false,
+            pen: Pen::Outline,
+            ..Series::default()
         });
     }
-    if let Some(last) = samples.last() {
-        series.push(Series {
-            name: "end".into(),
-            points: vec![(last.x * 1e3, last.y * 1e3)],
-            mark_start: true,
-        });
-    }
+    let mut com = Series::line("centre of mass", com).pen(Pen::Com).ends();
+    com.ticks = samples
+        .iter()
+        .enumerate()
+        .skip(1)
+        .map(|(k, p)| Tick {
+            at: (p.x * 1e3, p.y * 1e3),
+            label: (k % every == 0).then(|| format!("{k}")),
+        })
+        .collect();
+    series.push(com);
     Plot::Lines(LinePlot {
         title: title.to_string(),
-        x_label: "X_g (mm)".into(),
-        y_label: "Y_g (mm)".into(),
+        subtitle: subtitle.to_string(),
+        x: Axis::linear("X_g (mm), ground frame at the start"),
+        y: Axis::linear("Y_g (mm), ground frame at the start"),
         series,
         equal_axes: true,
+        marks: Marks {
+            start: "start".into(),
+            end: "end".into(),
+            tick: "the COM once a cycle (numbered), as the controller sees it".into(),
+        },
+        note: String::new(),
     })
 }
 

@@ -44,6 +44,8 @@ pub struct Simulate {
     pub out: PathBuf,
     /// Replace a folder that holds another run's results.
     pub force: bool,
+    /// Draw every CM's path in the plot (else the corners and the centre).
+    pub all_cms: bool,
     /// What asked for it.
     pub provenance: Provenance,
 }
@@ -232,16 +234,17 @@ fn run_simulation(
     let [first, last] = summary.chain_end_travel(formation, gait.active);
     let source = Source::Engine(job.engine.clone());
     let shown = corner_bodies(formation);
-    let names: Vec<&str> = shown.iter().map(String::as_str).collect();
-    let title = format!(
-        "{} on {}: CM paths, {}",
-        gait.name,
-        formation.name,
-        source.label()
-    );
     let stem = job.out.join("paths");
     let frame = Some(summary.frame_heading);
-    for file in plot::write(&stem, &plot::paths(&title, &sim.trajectory, &names, frame))? {
+    let figure = crate::figures::paths_plot(
+        gait,
+        formation,
+        &format!("{}, {} cycles", source.label(), job.cycles),
+        &sim.trajectory,
+        frame,
+        job.all_cms,
+    );
+    for file in plot::write(&stem, &figure)? {
         folder.wrote(&file)?;
     }
     let wall_s = wall.elapsed().as_secs_f64();

@@ -14,6 +14,7 @@ pub mod cases;
 pub mod claims;
 pub mod control_table;
 pub mod error;
+pub mod figures;
 pub mod follow;
 pub mod inputs;
 pub mod jobs;

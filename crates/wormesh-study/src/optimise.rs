@@ -38,7 +38,7 @@ use wormesh_core::angle::parse_angle;
 use wormesh_core::kinematics::NoSlip;
 use wormesh_core::Formation;
 use wormesh_export::mm;
-use wormesh_export::plot::{self, LinePlot, Plot, Series};
+use wormesh_export::plot::{self, Axis, LinePlot, Plot, Series};
 use wormesh_export::summary::{FormationRecord, Provenance};
 use wormesh_sim::engine::rapier::Drive;
 use wormesh_sim::EngineConfig;
@@ -923,31 +923,33 @@ fn write_results(
     sweep::write_rows(&history_path, &history_header, &history)?;
     folder.wrote(&history_path)?;
     if !search.history.is_empty() {
-        let series = |name: &str, value: fn(&Generation) -> f64| Series {
-            name: name.into(),
-            points: search
-                .history
-                .iter()
-                .map(|g| (g.evaluations as f64, value(g)))
-                .collect(),
-            mark_start: false,
+        let series = |name: &str, value: fn(&Generation) -> f64| {
+            Series::line(
+                name,
+                search
+                    .history
+                    .iter()
+                    .map(|g| (g.evaluations as f64, value(g)))
+                    .collect(),
+            )
         };
+        let objective = plot::ticks::tidy_numbers(&job.objective.describe());
         let [png, svg] = plot::write(
             &out.join("history"),
             &Plot::Lines(LinePlot {
-                title: format!(
-                    "CMA-ES, {} ({}): {}",
+                title: format!("Gait optimisation (CMA-ES): {objective}"),
+                subtitle: format!(
+                    "gait {}, {}; a dot a generation",
                     base.name.clone().unwrap_or_else(|| "gait".into()),
                     job.source.label(),
-                    job.objective.describe()
                 ),
-                x_label: "evaluations".into(),
-                y_label: job.objective.describe(),
+                x: Axis::linear("evaluations"),
+                y: Axis::linear(objective),
                 series: vec![
                     series("best so far", |g| g.best),
-                    series("generation's best", |g| g.generation_best),
+                    series("generation's best", |g| g.generation_best).markers(),
                 ],
-                equal_axes: false,
+                ..LinePlot::default()
             }),
         )?;
         folder.wrote(&png)?;
@@ -1219,29 +1221,31 @@ pub fn merge(job: &Merge) -> Result<Restarts, StudyError> {
         let series: Vec<Series> = restarts
             .iter()
             .filter(|r| !r.history.is_empty())
-            .map(|r| Series {
-                name: format!("restart {}", r.shard),
-                points: r
-                    .history
-                    .values()
-                    .filter_map(|g| Some((g.get(1)?.parse().ok()?, g.get(2)?.parse().ok()?)))
-                    .collect(),
-                mark_start: false,
+            .map(|r| {
+                Series::line(
+                    format!("restart {}", r.shard),
+                    r.history
+                        .values()
+                        .filter_map(|g| Some((g.get(1)?.parse().ok()?, g.get(2)?.parse().ok()?)))
+                        .collect(),
+                )
             })
             .collect();
         if !series.is_empty() {
+            let objective = plot::ticks::tidy_numbers(objective);
             let [png, svg] = plot::write(
                 &out.join("history"),
                 &Plot::Lines(LinePlot {
-                    title: format!(
-                        "CMA-ES, {} restarts ({}): best so far, {objective}",
+                    title: format!("Gait optimisation (CMA-ES): {objective}"),
+                    subtitle: format!(
+                        "{} restarts, {}: each one's best so far",
                         restarts.len(),
                         winner.summary["engine"].as_str().unwrap_or("engine")
                     ),
-                    x_label: "evaluations (of the restart)".into(),
-                    y_label: objective.into(),
+                    x: Axis::linear("evaluations (of the restart)"),
+                    y: Axis::linear(objective),
                     series,
-                    equal_axes: false,
+                    ..LinePlot::default()
                 }),
             )?;
             folder.wrote(&png)?;

@@ -32,13 +32,11 @@ use crate::progress::{Cancel, Progress};
 use crate::source::{run, Outcome, Source};
 use rayon::prelude::*;
 use std::path::PathBuf;
-use wormesh_core::gait::JointTargets;
 use wormesh_core::kinematics::NoSlip;
 use wormesh_core::{Formation, Gait};
 use wormesh_export::mm;
-use wormesh_export::plot::{self, LinePlot, Plot, Series};
+use wormesh_export::plot;
 use wormesh_export::summary::{engine_settings, FormationRecord, Provenance, TerrainRecord};
-use wormesh_sim::engine::shape::{BodyModel, BodySample};
 use wormesh_sim::{EngineConfig, Terrain};
 
 /// What to reproduce and where to write it.
@@ -275,19 +273,15 @@ fn write_reproduction(
                 ),
             );
         }
-        // The paths of the quasi-static engine if it ran, else of the last source.
-        let shown = sources
+        // Every source's COM in one figure, the paper's values marked where it gives them.
+        let runs_of: Vec<(&Source, &Outcome)> = sources
             .iter()
-            .rev()
-            .find(|s| matches!(s, Source::Engine(EngineConfig::QuasiStatic(_))))
-            .or(sources.last());
-        if let Some((s, o)) = shown.and_then(|s| Some((s, get(c.name, s)?))) {
+            .filter_map(|s| Some((s, get(c.name, s)?)))
+            .collect();
+        if !runs_of.is_empty() {
             let stem = plots.join(format!("{}_paths", c.name));
-            let bodies = corner_bodies(formation);
-            let names: Vec<&str> = bodies.iter().map(String::as_str).collect();
-            let title = format!("{}: CM paths ({})", c.name, s.label());
-            let frame = Some(o.frame_heading);
-            for file in plot::write(&stem, &plot::paths(&title, &o.trajectory, &names, frame))? {
+            let plot = crate::figures::overlay_plot(c, &g, formation, &runs_of);
+            for file in plot::write(&stem, &plot)? {
                 folder.wrote(&file)?;
             }
             w(
@@ -300,19 +294,38 @@ fn write_reproduction(
     w(&mut md, "## Chain poses and joint angles\n".into());
     let fig9a = CASES[0].gait(formation)?;
     let mut figures = Vec::new();
-    for (plane, file) in chain_pose_plots(formation, &fig9a, &plots)? {
+    // Fig. 9b's analogue from the quasi-static engine (else the last source that ran).
+    let shown = sources
+        .iter()
+        .rev()
+        .find(|s| matches!(s, Source::Engine(EngineConfig::QuasiStatic(_))))
+        .or(sources.last());
+    if let Some((s, o)) = shown.and_then(|s| Some((s, get(CASES[0].name, s)?))) {
+        let plot = crate::figures::chain_ground_plot(formation, &fig9a, s.label(), o);
+        plot::write(&plots.join("fig9a_chain_xy"), &plot)?;
         w(
             &mut md,
-            format!("![fig9a chain, {plane}](plots/{file}.png)\n"),
+            "![fig9a chain, XY plane (ground frame)](plots/fig9a_chain_xy.png)\n".into(),
         );
-        figures.push(file);
+        figures.push("fig9a_chain_xy".to_string());
     }
+    let plot = crate::figures::chain_loops_plot(formation, &fig9a);
+    plot::write(&plots.join("fig9a_chain_zx"), &plot)?;
+    w(
+        &mut md,
+        "![fig9a chain, ZX plane (body frame)](plots/fig9a_chain_zx.png)\n".into(),
+    );
+    figures.push("fig9a_chain_zx".to_string());
     for c in CASES
         .iter()
         .filter(|c| ["fig9a", "table4"].contains(&c.name))
     {
         let g = c.gait(formation)?;
-        let file = angle_plot(formation, &g, &plots)?;
+        let file = format!("{}_angles", g.name);
+        plot::write(
+            &plots.join(&file),
+            &crate::figures::angle_plot(formation, &g, c.title)?,
+        )?;
         w(
             &mut md,
             format!("![{} joint and motor angles](plots/{file}.png)\n", c.name),
@@ -394,118 +407,4 @@ pub fn corner_bodies(formation: &Formation) -> Vec<String> {
     out.push(cells[formation.centre_cell()].name());
     out.dedup();
     out
-}
-
-/// Poses of the chain through the centre CM over one cycle, XY and ZX planes (body frame).
-fn chain_pose_plots(
-    formation: &Formation,
-    gait: &Gait,
-    dir: &std::path::Path,
-) -> Result<Vec<(&'static str, String)>, StudyError> {
-    let model = BodyModel::build(formation, gait, 64, 20);
-    let centre = formation.centre_cell();
-    let chain = formation
-        .chains_along(gait.active)
-        .find(|c| c.cells.contains(&centre))
-        .map(|c| c.cells.clone())
-        .unwrap_or_default();
-    let label = chain
-        .iter()
-        .map(|&c| formation.cells()[c].name())
-        .collect::<Vec<_>>()
-        .join("-");
-    let mut sample = BodySample::default();
-    let mut out = Vec::new();
-    for (plane, file, axes) in [
-        ("XY plane", "fig9a_chain_xy", (0usize, 1usize)),
-        ("ZX plane", "fig9a_chain_zx", (0, 2)),
-    ] {
-        let mut series = Vec::new();
-        for k in 0..8 {
-            let t = gait.period() * k as f64 / 8.0;
-            model.eval(t, &mut sample);
-            let pts = chain
-                .iter()
-                .map(|&c| (sample.cms[c][axes.0] * 1e3, sample.cms[c][axes.1] * 1e3))
-                .collect();
-            series.push(Series {
-                name: format!("t = {:.2} s", t),
-                points: pts,
-                mark_start: true,
-            });
-        }
-        let plot = Plot::Lines(LinePlot {
-            title: format!(
-                "{}: chain {label} over one cycle, {plane} (body frame)",
-                gait.name
-            ),
-            x_label: "X_b (mm)".into(),
-            y_label: if axes.1 == 1 {
-                "Y_b (mm)".into()
-            } else {
-                "Z (mm)".into()
-            },
-            series,
-            equal_axes: axes.1 == 1,
-        });
-        plot::write(&dir.join(file), &plot)?;
-        out.push((plane, file.to_string()));
-    }
-    Ok(out)
-}
-
-/// Joint angles (Eq. 1) of the first chain's JMs and their motor angles over two cycles.
-fn angle_plot(
-    formation: &Formation,
-    gait: &Gait,
-    dir: &std::path::Path,
-) -> Result<String, StudyError> {
-    let chain = formation
-        .chains_along(gait.active)
-        .next()
-        .map(|c| c.jms.clone())
-        .unwrap_or_default();
-    let mut series = Vec::new();
-    for &k in &chain {
-        let jm = &formation.jms()[k];
-        let names = jm.joint_names();
-        let samples = 200;
-        let (mut pitch, mut yaw, mut m1, mut m2) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-        for i in 0..=samples {
-            let t = 2.0 * gait.period() * i as f64 / samples as f64;
-            if let JointTargets::Active { pitch: p, yaw: y } = gait.targets(k, t) {
-                pitch.push((t, p.to_degrees()));
-                yaw.push((t, y.to_degrees()));
-            }
-            if let Some((a, b)) = gait.motor_targets(k, t)? {
-                m1.push((t, a.to_degrees() / wormesh_core::gait::GEAR_RATIO));
-                m2.push((t, b.to_degrees() / wormesh_core::gait::GEAR_RATIO));
-            }
-        }
-        for (name, points) in [
-            (format!("{} pitch", names[0]), pitch),
-            (format!("{} yaw", names[2]), yaw),
-            (format!("{} phi1 / 4.8", jm.name), m1),
-            (format!("{} phi2 / 4.8", jm.name), m2),
-        ] {
-            series.push(Series {
-                name,
-                points,
-                mark_start: false,
-            });
-        }
-    }
-    let file = format!("{}_angles", gait.name);
-    let plot = Plot::Lines(LinePlot {
-        title: format!(
-            "{}: joint angles (per joint) and motor angles / 4.8 (per JM)",
-            gait.name
-        ),
-        x_label: "t (s)".into(),
-        y_label: "angle (deg)".into(),
-        series,
-        equal_axes: false,
-    });
-    plot::write(&dir.join(&file), &plot)?;
-    Ok(file)
 }

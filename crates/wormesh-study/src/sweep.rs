@@ -42,7 +42,7 @@ use wormesh_core::angle::parse_angle;
 use wormesh_core::kinematics::NoSlip;
 use wormesh_core::{Formation, Gait, GaitSpec};
 use wormesh_export::mm;
-use wormesh_export::plot::{self, Arrow, ArrowMap, LinePlot, Plot, Series};
+use wormesh_export::plot::{self, Arrow, ArrowMap, Axis, LinePlot, Plot, Series};
 use wormesh_export::summary::{engine_settings, FormationRecord, GaitRecord, Provenance};
 use wormesh_sim::TerrainSpec;
 
@@ -552,7 +552,12 @@ pub fn sweep(
     let mut record = settings(job, &base);
     let out = match job.shard {
         Some(s) => {
-            s.mark(&mut record, params, &gait_name(&base), job.source.label());
+            s.mark(
+                &mut record,
+                params,
+                &map_label(&base, params, &job.formation),
+                job.source.label(),
+            );
             job.out.join(s.folder())
         }
         None => job.out.clone(),
@@ -692,7 +697,7 @@ pub fn sweep(
         draw(
             &mut folder,
             params,
-            &gait_name(&base),
+            &map_label(&base, params, &job.formation),
             job.source.label(),
             &mut result,
         )?;
@@ -708,9 +713,11 @@ pub fn sweep(
     Ok(result)
 }
 
-/// The map of a two-parameter sweep (arrows), or the velocities along a one-parameter one.
+/// The map of a two-parameter sweep (a speed heat map with direction arrows, the paper's
+/// Fig. 9f), or the velocities along a one-parameter one (a marker at every sample).
 fn map(params: &[Param], name: &str, source: &str, r: &SweepResult) -> Plot {
     let point = |n: usize| point(params, n);
+    let subtitle = format!("{name}; {source}");
     if params.len() >= 2 {
         let arrows = r
             .rows
@@ -738,39 +745,91 @@ fn map(params: &[Param], name: &str, source: &str, r: &SweepResult) -> Plot {
             })
             .collect();
         Plot::Map(ArrowMap {
-            title: format!("{name} sweep, {source}: direction (gait frame) and speed"),
-            x_label: axis_label(&params[0].name),
-            y_label: axis_label(&params[1].name),
+            title: format!(
+                "Fig. 9f: direction and speed over {} and {}",
+                symbol(&params[0].name),
+                symbol(&params[1].name)
+            ),
+            subtitle,
+            x: axis(&params[0].name),
+            y: axis(&params[1].name),
             value_label: "speed (mm/s)".into(),
             arrows,
+            note: "Arrows: the direction of motion in the mean gait frame (right: +x, across the \
+                   chains; up: +y, along them)."
+                .into(),
         })
     } else {
-        let series = ["v_x_mm_s", "v_y_mm_s"]
-            .iter()
-            .map(|col| Series {
-                name: col.replace("_mm_s", ""),
-                points: r
-                    .rows
+        let series = [
+            ("v_x_mm_s", "v_x, across the chains"),
+            ("v_y_mm_s", "v_y, along the chains"),
+        ]
+        .iter()
+        .map(|(col, label)| {
+            Series::line(
+                *label,
+                r.rows
                     .keys()
                     .filter_map(|&n| Some((params[0].values[point(n)[0]], r.value(n, col)?)))
                     .collect(),
-                mark_start: false,
-            })
-            .collect();
+            )
+            .markers()
+        })
+        .collect();
         Plot::Lines(LinePlot {
-            title: format!("{name} sweep ({source})"),
-            x_label: axis_label(&params[0].name),
-            y_label: "velocity (mm/s)".into(),
+            title: format!(
+                "Velocity over {} (mean gait frame)",
+                symbol(&params[0].name)
+            ),
+            subtitle,
+            x: axis(&params[0].name),
+            y: Axis::linear("velocity (mm/s)"),
             series,
-            equal_axes: false,
+            note: "A dot at every sampled value.".into(),
+            ..LinePlot::default()
         })
     }
 }
 
-fn axis_label(name: &str) -> String {
+/// A swept parameter's symbol.
+fn symbol(name: &str) -> String {
     match name {
-        "w" => "w (rad/s)".into(),
-        "friction" => "friction coefficient".into(),
-        other => format!("{other} (rad)"),
+        "beta" => "β".into(),
+        "sigma" => "σ".into(),
+        "w" => "ω".into(),
+        "friction" => "μ".into(),
+        other => other.to_string(),
+    }
+}
+
+/// A swept parameter's axis: angles (rad) and ω (rad/s) in multiples of π.
+fn axis(name: &str) -> Axis {
+    match name {
+        "w" => Axis::pi("ω (rad/s)"),
+        "friction" => Axis::linear("friction coefficient μ"),
+        other => Axis::pi(format!("{} (rad)", symbol(other))),
+    }
+}
+
+/// The map's label: the base gait's name and its global values the sweep holds fixed.
+fn map_label(base: &GaitSpec, params: &[Param], formation: &Formation) -> String {
+    let name = gait_name(base);
+    let Ok(g) = Gait::resolve(base, formation) else {
+        return name;
+    };
+    let swept = |n: &str| params.iter().any(|p| p.name == n);
+    let fixed: Vec<String> = [
+        ("beta", "β", g.beta, ""),
+        ("sigma", "σ", g.sigma, ""),
+        ("w", "ω", g.w, " rad/s"),
+    ]
+    .iter()
+    .filter(|(n, ..)| !swept(n))
+    .map(|(_, sym, v, unit)| format!("{sym} = {}{unit}", crate::figures::pi_text(*v)))
+    .collect();
+    if fixed.is_empty() {
+        format!("gait {name}")
+    } else {
+        format!("gait {name}, fixed {}", fixed.join(", "))
     }
 }

@@ -42,6 +42,9 @@ pub struct Args {
     /// Print one JSON object instead of the text summary.
     #[arg(long)]
     pub json: bool,
+    /// Draw every CM's path in paths.png, not only the corners and the centre.
+    #[arg(long)]
+    pub all_cms: bool,
 }
 
 /// Runs `wormesh simulate`.
@@ -71,6 +74,7 @@ pub fn run(args: &Args) -> Result<()> {
         dt: args.dt,
         out,
         force: args.force,
+        all_cms: args.all_cms,
         provenance: Provenance::of_this_process(),
     };
     let done = simulate(&job, &Bar::new(args.json), &cancel())?;
