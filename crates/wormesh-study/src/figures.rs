@@ -13,6 +13,7 @@ use wormesh_export::plot::{
     self, Axis, LinePlot, Marks, Panels, PathsFigure, Pen, Plot, Series, Tick,
 };
 use wormesh_sim::engine::shape::{BodyModel, BodySample};
+use wormesh_sim::EngineConfig;
 
 /// The caption of a figure of `gait` on `formation` in the paper's words: the paper case
 /// whose gait it is, that case's caption with `, changed` when it was a preset of that
@@ -96,7 +97,7 @@ pub fn paths_plot(
     plot::paths(&PathsFigure {
         title: paper_title(gait, formation),
         subtitle: format!(
-            "CM and COM paths, {source}, {}; {}",
+            "CM and COM paths, {source}, {}\n{}",
             formation.name,
             gait_line(gait)
         ),
@@ -184,6 +185,42 @@ fn paper_velocity(case: &str, run: &Outcome) -> Option<([f64; 2], String)> {
     }
 }
 
+/// Table 4's turning radius (Fig. 16, 1860 mm) as an arc from the start as long as the
+/// run's travel, turning its way, its chord along the run's mean velocity (the frame's
+/// y axis is the run's, so the arc compares the curvature only).
+fn paper_arc(o: &Outcome) -> Option<Series> {
+    let radius = PROTOTYPE
+        .iter()
+        .find(|(k, _)| k.starts_with("table4 turning"))?
+        .1;
+    let tr = &o.trajectory;
+    let duration = tr.t.last()? - tr.t.first()?;
+    let length = o.speed() * 1e3 * duration;
+    if length <= 0.0 || o.heading_per_cycle == 0.0 {
+        return None;
+    }
+    let turn = o.heading_per_cycle.signum();
+    let sweep = length / radius;
+    let start = o.v[1].atan2(o.v[0]) - turn * 0.5 * sweep;
+    let points = (0..=64)
+        .map(|k| {
+            let a = sweep * k as f64 / 64.0;
+            // The circle through the origin with the tangent `start` there.
+            let (cx, cy) = (-turn * radius * start.sin(), turn * radius * start.cos());
+            let phi = start - turn * std::f64::consts::FRAC_PI_2 + turn * a;
+            (cx + radius * phi.cos(), cy + radius * phi.sin())
+        })
+        .collect();
+    Some(
+        Series::line(
+            format!("paper (prototype): turning radius {radius} mm"),
+            points,
+        )
+        .pen(Pen::Reference)
+        .dashed(),
+    )
+}
+
 /// One paper case's COM paths through every source in `runs` (the kinematic model
 /// dashed), each in its own mean gait frame (the frame of its velocities), with the
 /// paper's values marked where it gives them.
@@ -219,22 +256,34 @@ pub fn overlay_plot(
         }
         series.push(s);
     }
-    // The paper's velocity from the start, once a cycle, signs from the last run (the
-    // quasi-static engine when it ran, being listed before the others' modes).
-    if let Some((v, text)) = runs.last().and_then(|(_, o)| paper_velocity(case.name, o)) {
-        let cycles = (longest / period + 1e-9).floor() as usize;
-        let points = (1..=cycles)
-            .map(|k| {
-                let t = k as f64 * period;
-                (v[0] * t, v[1] * t)
-            })
-            .collect();
-        series.push(Series::line(text, points).pen(Pen::Paper));
+    // The paper's values against the quasi-static engine's run (else the last one).
+    let reference = runs
+        .iter()
+        .find(|(s, _)| matches!(s, Source::Engine(EngineConfig::QuasiStatic(_))))
+        .or(runs.last())
+        .map(|(_, o)| *o);
+    if let Some(o) = reference {
+        // The velocity from the start, a cross once a cycle, signs from the run.
+        if let Some((v, text)) = paper_velocity(case.name, o) {
+            let cycles = (longest / period + 1e-9).floor() as usize;
+            let points = (1..=cycles)
+                .map(|k| {
+                    let t = k as f64 * period;
+                    (v[0] * t, v[1] * t)
+                })
+                .collect();
+            series.push(Series::line(text, points).pen(Pen::Paper));
+        }
+        if case.name.starts_with("table4") {
+            if let Some(arc) = paper_arc(o) {
+                series.push(arc);
+            }
+        }
     }
     Plot::Lines(LinePlot {
         title: case.title.to_string(),
         subtitle: format!(
-            "COM paths of every source, {}; each in its mean gait frame, origin at the start; {}",
+            "COM paths of every source, {}; each in its mean gait frame, origin at the start\n{}",
             formation.name,
             gait_line(gait)
         ),
@@ -378,7 +427,7 @@ pub fn chain_loops_plot(formation: &Formation, gait: &Gait) -> Plot {
             names.join("-")
         ),
         subtitle: format!(
-            "{}, the commanded mesh shape (body frame); {}",
+            "{}, the commanded mesh shape (body frame)\n{}",
             paper_title(gait, formation),
             gait_line(gait)
         ),
@@ -439,7 +488,7 @@ pub fn angle_plot(formation: &Formation, gait: &Gait, title: &str) -> Result<Plo
             "{}: joint and motor angles",
             if title.is_empty() { &gait.name } else { title }
         ),
-        subtitle: format!("the first chain's JMs over two cycles; {}", gait_line(gait)),
+        subtitle: format!("the first chain's JMs over two cycles\n{}", gait_line(gait)),
         panels: vec![
             LinePlot {
                 title: "(a) joint angles (Eq. 1), per joint".into(),
@@ -475,6 +524,19 @@ mod tests {
         assert_eq!(pi_text(0.05 * PI), "π/20");
         assert_eq!(pi_text(-0.192 * PI), "−0.192π");
         assert_eq!(pi_text(0.0), "0");
+    }
+
+    #[test]
+    fn every_case_caption_fits_one_line() {
+        for c in CASES {
+            let plot = Plot::Lines(LinePlot {
+                title: c.title.into(),
+                series: vec![Series::line("", vec![(0.0, 0.0), (1.0, 1.0)])],
+                ..LinePlot::default()
+            });
+            let layout = plot::Layout::of(&plot).unwrap();
+            assert_eq!(layout.caption.len(), 1, "{}: {:?}", c.name, layout.caption);
+        }
     }
 
     #[test]

@@ -47,7 +47,8 @@ pub fn num(v: &serde_json::Value, key: &str) -> f64 {
         .unwrap_or_else(|| panic!("`{key}` is not a number in {v}"))
 }
 
-/// Decodes a PNG and checks that it is a plot: at least 800 x 600 pixels, and not blank
+/// Decodes a PNG and checks that it is a plot: the print width (720 px for an 85 mm
+/// column, `wormesh_export::plot::WIDTH_PX`) and at least 400 px tall, and not blank
 /// (over 2 % of the pixels differ from the background, and several colours are used).
 pub fn assert_png_plot(path: &std::path::Path) {
     let file = std::fs::File::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
@@ -57,7 +58,7 @@ pub fn assert_png_plot(path: &std::path::Path) {
     let mut buf = vec![0; reader.output_buffer_size()];
     let info = reader.next_frame(&mut buf).expect("PNG pixels");
     assert!(
-        info.width >= 800 && info.height >= 600,
+        info.width == 720 && info.height >= 400,
         "{}: {} x {}",
         path.display(),
         info.width,

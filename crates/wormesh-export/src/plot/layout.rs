@@ -181,9 +181,11 @@ impl Layout {
             Plot::Panels(p) => (&p.title, &p.subtitle),
         };
         for (text, pt) in [(title, FONT_PT.title), (subtitle, FONT_PT.tick)] {
-            for line in wrap(text, pt, width - 2 * LEFT) {
-                caption.push(CaptionLine { text: line, pt, y });
-                y += px(pt) + 4;
+            for part in text.split('\n') {
+                for line in wrap(part, pt, width - 2 * LEFT) {
+                    caption.push(CaptionLine { text: line, pt, y });
+                    y += px(pt) + 4;
+                }
             }
         }
         y += 6;
@@ -349,20 +351,31 @@ fn place_legend(entries: Vec<(Glyph, String)>, note: &str, top: i32) -> Legend {
     let (left, right) = (LEFT + 8, width - LEFT);
     let mut items = Vec::new();
     let (mut x, mut y) = (left, top);
+    let text_room = right - left - GLYPH_W - 6;
     for (glyph, text) in entries {
+        // An entry too long for a row wraps onto rows of its own, indented past the glyph.
+        let lines = wrap(&text, FONT_PT.tick, text_room);
         let w = GLYPH_W + 6 + text_w(&text, FONT_PT.tick) + 18;
-        if x > left && x + w > right {
+        if x > left && (x + w > right || lines.len() > 1) {
             x = left;
             y += h;
         }
-        items.push(Item {
-            x,
-            y,
-            h,
-            glyph,
-            text,
-        });
+        for (k, line) in lines.into_iter().enumerate() {
+            if k > 0 {
+                y += h;
+            }
+            items.push(Item {
+                x: if k == 0 { x } else { x + GLYPH_W + 6 },
+                y,
+                h,
+                glyph: if k == 0 { glyph } else { Glyph::None },
+                text: line,
+            });
+        }
         x += w;
+        if x > right {
+            x = right;
+        }
     }
     if !items.is_empty() {
         y += h;
@@ -495,7 +508,13 @@ mod tests {
                         (-500.0 + 650.0 * t + 20.0 * k as f64, 440.0 - 600.0 * t)
                     })
                     .collect();
-                Series::line(format!("M{}{}", k / 3 + 1, k % 3 + 1), points).ends()
+                let name = if k == 8 {
+                    "M33, with a legend text far too long for one row of the legend at this width"
+                        .into()
+                } else {
+                    format!("M{}{}", k / 3 + 1, k % 3 + 1)
+                };
+                Series::line(name, points).ends()
             })
             .collect();
         LinePlot {
@@ -535,11 +554,14 @@ mod tests {
             }
             // ... and the legend's box, holding every entry (9 CMs, start, end), does not
             // meet it, nor the x axis's labels, and fits on the canvas.
-            assert_eq!(f.legend.items.len(), 11);
+            // 9 CMs (the last one's text on two rows), start, end.
+            assert_eq!(f.legend.items.len(), 12);
             assert!(!f.legend.rect.overlaps(&f.plot));
             assert!(f.legend.rect.y0 >= f.plot.y1 + x_area());
             for item in &f.legend.items {
                 assert!(item.y >= f.legend.rect.y0 && item.y + item.h <= f.legend.rect.y1);
+                let end = item.x + GLYPH_W + 6 + text_w(&item.text, FONT_PT.tick);
+                assert!(end <= layout.width as i32, "{} overflows", item.text);
             }
             assert!(f.legend.rect.y1 <= layout.height as i32);
             assert!(f.legend.rect.x1 <= layout.width as i32);

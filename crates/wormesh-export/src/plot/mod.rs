@@ -200,7 +200,7 @@ pub struct Marks {
 pub struct LinePlot {
     /// Caption: its first line in the paper's words.
     pub title: String,
-    /// The second caption line: source, formation, settings.
+    /// The caption's further lines (`\n` breaks them): source, formation, settings.
     pub subtitle: String,
     /// The horizontal axis.
     pub x: Axis,
