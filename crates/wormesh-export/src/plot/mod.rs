@@ -535,14 +535,18 @@ fn draw_lines<DB: DrawingBackend>(
         if s.ends {
             if let (Some(&a), Some(&b)) = (s.points.first(), s.points.last()) {
                 let (a, b) = (round(local(a)), round(local(b)));
-                inner
-                    .draw(&Circle::new(a, 6, colour.stroke_width(2)))
-                    .map_err(err)?;
+                // The ring over the square: a closed loop shows both.
                 inner
                     .draw(&Rectangle::new(
                         [(b.0 - 5, b.1 - 5), (b.0 + 5, b.1 + 5)],
                         colour.filled(),
                     ))
+                    .map_err(err)?;
+                inner
+                    .draw(&Circle::new(a, 8, WHITE.stroke_width(4)))
+                    .map_err(err)?;
+                inner
+                    .draw(&Circle::new(a, 8, colour.stroke_width(2)))
                     .map_err(err)?;
             }
         }
@@ -700,7 +704,7 @@ fn draw_legend<DB: DrawingBackend>(
                 }
             }
             layout::Glyph::Start => {
-                root.draw(&Circle::new((x + 14, mid), 6, BLACK.stroke_width(2)))
+                root.draw(&Circle::new((x + 14, mid), 8, BLACK.stroke_width(2)))
                     .map_err(err)?;
             }
             layout::Glyph::End => {
