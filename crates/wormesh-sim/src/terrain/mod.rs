@@ -207,6 +207,11 @@ impl Terrain {
             .map_or(self.friction, |p| p.friction)
     }
 
+    /// The friction coefficient outside every patch.
+    pub fn base_friction(&self) -> f64 {
+        self.friction
+    }
+
     /// The friction coefficient if it is the same everywhere.
     pub fn uniform_friction(&self) -> Option<f64> {
         self.patches.is_empty().then_some(self.friction)

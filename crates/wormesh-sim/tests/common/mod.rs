@@ -6,7 +6,6 @@
 use wormesh_core::analysis::{summarize, MotionSummary};
 use wormesh_core::trajectory::Trajectory;
 use wormesh_core::{Formation, Gait, GaitSequence, GaitSpec};
-use wormesh_sim::engine::rapier::Drive;
 use wormesh_sim::{EngineConfig, RunConfig, Simulation, Terrain, TerrainSpec};
 
 pub fn spec(preset: &str, sets: &[&str]) -> GaitSpec {
@@ -120,24 +119,4 @@ pub fn fig9a_travel(
     let from = tr.t.iter().position(|&t| t >= period - 1e-9).unwrap();
     let (a, b) = (tr.row(from)[0], tr.row(tr.len() - 1)[0]);
     ([b[0] - a[0], b[1] - a[1]], sim.trajectory)
-}
-
-/// The rapier engine's (servos) refusal of fig9a on `terrain`, as text.
-pub fn rapier_refusal(terrain: &Terrain) -> String {
-    let imc = Formation::imc();
-    let gait = Gait::preset("fig9a", &imc).unwrap();
-    let run = RunConfig {
-        cycles: 1.0,
-        dt: None,
-    };
-    Simulation::new(
-        &imc,
-        Box::new(gait),
-        terrain,
-        &EngineConfig::rapier(Drive::Servo),
-        run,
-    )
-    .err()
-    .expect("refused")
-    .to_string()
 }

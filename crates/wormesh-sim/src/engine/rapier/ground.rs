@@ -5,10 +5,42 @@
 //! -y, so the grid's rows run along -y. The toolkit's field interpolates bilinearly within
 //! a cell and parry's splits each cell into two triangles: the two agree at the nodes and
 //! along the cell edges, and differ inside a cell by at most a quarter of the cell's twist
-//! (|h00 - h10 - h01 + h11| / 4).
+//! (|h00 - h10 - h01 + h11| / 4). Friction patches reach rapier through a contact hook
+//! ([`PatchFriction`]).
 
 use crate::terrain::{HeightField, Terrain};
 use rapier3d_f64::prelude::*;
+
+/// Friction patches as rapier sees them: a contact-modification hook that gives each
+/// module's contact manifold with the ground the terrain's friction at its contact
+/// points (their mean: rapier holds one coefficient per manifold, so a CM that straddles
+/// a patch's edge gets the average of its corners, where the shape engine gives each
+/// corner its own).
+pub(super) struct PatchFriction<'a> {
+    /// The terrain whose friction the contacts take.
+    pub terrain: &'a Terrain,
+}
+
+impl PhysicsHooks for PatchFriction<'_> {
+    fn modify_solver_contacts(&self, context: &mut ContactModificationContext) {
+        let ModifiableContacts::Rigid(manifold) = &mut context.contacts else {
+            return;
+        };
+        let points = manifold.solver_contacts.len();
+        if points == 0 {
+            return;
+        }
+        let sum: f64 = manifold
+            .solver_contacts
+            .iter()
+            .map(|c| {
+                let p = 0.5 * (c.anchor1 + c.anchor2);
+                self.terrain.friction(p.x, p.y)
+            })
+            .sum();
+        *manifold.friction = sum / points as f64;
+    }
+}
 
 /// The ground's collider, the height (m) the mesh starts above z = 0 so that it stands
 /// clear of the ground, and the ground's extent in x and y (m) where it ends.
@@ -25,15 +57,21 @@ pub(super) struct GroundCollider {
 /// field. `footprint` is the mesh's half size (m) about the origin.
 pub(super) fn collider(terrain: &Terrain, footprint: [f64; 2]) -> Option<GroundCollider> {
     let ground = terrain.ground();
-    if ground.plane_height() == Some(0.0) {
-        return Some(GroundCollider {
+    let mut built = if ground.plane_height() == Some(0.0) {
+        GroundCollider {
             collider: ColliderBuilder::halfspace(nalgebra::Unit::new_unchecked(Vector::Z)),
             lift: 0.0,
             extent: None,
-        });
+        }
+    } else {
+        field_collider(ground.height_field()?, footprint)
+    };
+    if !terrain.patches().is_empty() {
+        built.collider = built
+            .collider
+            .active_hooks(ActiveHooks::MODIFY_SOLVER_CONTACTS);
     }
-    let field = ground.height_field()?;
-    Some(field_collider(field, footprint))
+    Some(built)
 }
 
 fn field_collider(field: &HeightField, footprint: [f64; 2]) -> GroundCollider {

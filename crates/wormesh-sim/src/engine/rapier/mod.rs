@@ -154,6 +154,8 @@ pub struct Rapier<'a> {
     /// Where the height field ends ([x_min, x_max], [y_min, y_max]), m: the mesh stops
     /// there (no ground beyond it).
     extent: Option<([f64; 2], [f64; 2])>,
+    /// The ground, for the friction patches' contact hook.
+    terrain: &'a Terrain,
 }
 
 impl<'a> Rapier<'a> {
@@ -184,9 +186,9 @@ impl<'a> Rapier<'a> {
         });
         let ground = ground::collider(terrain, footprint)
             .ok_or_else(|| unsupported("level ground or a height field (a plane at z = 0)"))?;
-        let friction = terrain.uniform_friction().ok_or_else(|| {
-            unsupported("uniform friction (the joint-level engine has no friction patches yet)")
-        })?;
+        // Under patches the colliders carry the base coefficient and the contact hook
+        // gives each contact the patch's.
+        let friction = terrain.base_friction();
         let (stiffness, damping) = terrain
             .contact()
             .linear_spring()
@@ -240,6 +242,7 @@ impl<'a> Rapier<'a> {
             hinge_states: Vec::new(),
             last_com: None,
             extent,
+            terrain,
         })
     }
 
@@ -430,7 +433,14 @@ impl Engine for Rapier<'_> {
             }
         }
         self.drive(schedule, t, t + dt);
-        self.world.step();
+        if self.terrain.patches().is_empty() {
+            self.world.step();
+        } else {
+            let hooks = ground::PatchFriction {
+                terrain: self.terrain,
+            };
+            self.world.step_with_events(&hooks, &());
+        }
         let com = self.centre_of_mass();
         let runaway = self.mesh.cms.iter().any(|&b| {
             let body = &self.world.bodies[b];
