@@ -5,7 +5,9 @@
 //!
 //! Solver studies (docs/simulation.md) through the environment: `WM_SUBSTEP` (s),
 //! `WM_ITERATIONS`, `WM_DT` (s), `WM_DAMPING` (N s/m), `WM_STIFFNESS` (N/mm),
-//! `WM_PASSIVE_DAMPING` (N m s/rad).
+//! `WM_PASSIVE_DAMPING` (N m s/rad), `WM_SERVO_STIFFNESS` (N m/rad), `WM_SERVO_DAMPING`
+//! (N m s/rad), `WM_CYCLES`. It prints the chain ends' travel per cycle (Fig. 9b: the
+//! first and the last ends of the active chains) beside the velocities.
 
 use wormesh_core::analysis::summarize;
 use wormesh_core::{Formation, Gait};
@@ -43,25 +45,31 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         substep: env("WM_SUBSTEP").unwrap_or(defaults.substep),
         iterations: env("WM_ITERATIONS").map_or(defaults.iterations, |v| v as usize),
         passive_damping: env("WM_PASSIVE_DAMPING").unwrap_or(defaults.passive_damping),
+        servo_stiffness: env("WM_SERVO_STIFFNESS").unwrap_or(defaults.servo_stiffness),
+        servo_damping: env("WM_SERVO_DAMPING").unwrap_or(defaults.servo_damping),
         ..defaults
     });
     let run = RunConfig {
-        cycles: 3.0,
+        cycles: env("WM_CYCLES").unwrap_or(3.0),
         dt: env("WM_DT"),
     };
     let period = gait.period();
+    let active = gait.active;
     let wall = std::time::Instant::now();
     let mut sim = Simulation::new(&imc, Box::new(gait), &ground, &engine, run)?;
     sim.run(|_| true)?;
     let wall = wall.elapsed().as_secs_f64();
     let s = summarize(&sim.trajectory, period, 1).ok_or("too short")?;
     let j = sim.diagnostics().joints.unwrap_or_default();
+    let [first, last] = s.chain_end_travel(&imc, active);
     println!(
-        "{name} ({}): v_x {:.3} mm/s, v_y {:.3} mm/s, heading {:.4} deg/cycle; tracking {:.3} deg RMS ({:.3} max); loop gap {:.4} mm RMS ({:.4} max); slip {:?}; {:.1}x real time",
+        "{name} ({}): v_x {:.3} mm/s, v_y {:.3} mm/s, heading {:.4} deg/cycle; chain ends {:.2} / {:.2} mm per cycle; tracking {:.3} deg RMS ({:.3} max); loop gap {:.4} mm RMS ({:.4} max); slip {:?}; {:.1}x real time",
         drive.name(),
         s.v_x * 1e3,
         s.v_y * 1e3,
         s.heading_per_cycle.to_degrees(),
+        first * 1e3,
+        last * 1e3,
         j.tracking_rms.to_degrees(),
         j.tracking_max.to_degrees(),
         j.loop_gap_rms * 1e3,
