@@ -407,6 +407,9 @@ pub struct SimulationSummary {
     pub normal_force_range_n: [f64; 2],
     /// Deepest penetration, mm.
     pub max_sinkage_mm: f64,
+    /// Mean power friction dissipated in the ground (friction force times slip speed,
+    /// summed over the contacts), mW.
+    pub ground_power_mw: Option<f64>,
     /// Fewest and most loaded contact points at once.
     pub loaded_contacts_range: [usize; 2],
     /// Largest loop-closure gap: the solved shapes' (shape engine) or the welds' (rapier), mm.

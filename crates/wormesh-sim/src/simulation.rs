@@ -69,6 +69,8 @@ pub struct ContactStats {
     slip_sum: f64,
     /// Sum over steps of the body speed, m/s * steps.
     speed_sum: f64,
+    /// Sum over steps of the power friction dissipates in the ground, W * steps.
+    power_sum: f64,
     /// Smallest and largest normal force of a loaded contact point, N.
     pub normal_range: (f64, f64),
     /// Largest penetration, m.
@@ -92,6 +94,8 @@ pub struct StepStats {
     pub loaded: usize,
     /// Deepest penetration, m.
     pub depth: f64,
+    /// Power friction dissipates at the contacts (force times slip speed, summed), W.
+    pub power: f64,
 }
 
 impl StepStats {
@@ -114,7 +118,13 @@ impl StepStats {
             normal_range,
             loaded,
             depth,
+            power: 0.0,
         }
+    }
+
+    /// The same with the contacts' friction power `power` W.
+    pub fn with_power(self, power: f64) -> Self {
+        Self { power, ..self }
     }
 }
 
@@ -123,6 +133,7 @@ impl Default for ContactStats {
         Self {
             slip_sum: 0.0,
             speed_sum: 0.0,
+            power_sum: 0.0,
             normal_range: (f64::INFINITY, 0.0),
             max_depth: 0.0,
             contacts_range: (usize::MAX, 0),
@@ -145,6 +156,7 @@ impl ContactStats {
             self.slip_sum += mean;
         }
         self.speed_sum += step.speed;
+        self.power_sum += step.power;
         if let Some((lo, hi)) = step.normal_range {
             self.normal_range.0 = self.normal_range.0.min(lo);
             self.normal_range.1 = self.normal_range.1.max(hi);
@@ -153,6 +165,11 @@ impl ContactStats {
         self.contacts_range.1 = self.contacts_range.1.max(step.loaded);
         self.max_depth = self.max_depth.max(step.depth);
         self.steps += 1;
+    }
+
+    /// Mean power friction dissipated in the ground over the steps, W.
+    pub fn mean_ground_power(&self) -> Option<f64> {
+        (self.steps > 0).then(|| self.power_sum / self.steps as f64)
     }
 
     /// Mean slip speed of the contacts (load-weighted) relative to the mean body speed;

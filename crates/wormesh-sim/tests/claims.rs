@@ -137,3 +137,28 @@ fn inertial_mode_converges_in_the_slip_scale_and_agrees_with_quasi_static() {
 fn a_change_of_active_chains_runs_smoothly_quasi_static() {
     common::a_change_of_active_chains_runs_smoothly(&EngineConfig::default(), 0.05);
 }
+
+#[test]
+fn both_modes_dissipate_the_same_friction_power_on_fig9a() {
+    // Friction power in the ground (force times slip, summed over the contacts): the
+    // quasi-static mode's mu N |u| and the inertial mode's regularised force agree.
+    let f = Formation::imc();
+    let power = |engine: &EngineConfig| {
+        let g = Gait::preset("fig9a", &f).unwrap();
+        let terrain = TerrainSpec::default().build().unwrap();
+        let run = RunConfig {
+            cycles: 2.0,
+            dt: None,
+        };
+        let mut sim = wormesh_sim::Simulation::new(&f, Box::new(g), &terrain, engine, run).unwrap();
+        sim.run(|_| true).unwrap();
+        sim.stats.mean_ground_power().unwrap()
+    };
+    let (q, i) = (
+        power(&EngineConfig::default()),
+        power(&EngineConfig::inertial()),
+    );
+    // Bounded by mu m g times the body speed's scale (~5 mm/s): tens of mW.
+    assert!(q > 0.01 && q < 1.0, "{q} W");
+    assert!((q - i).abs() < 0.03 * q, "{q} vs {i} W");
+}

@@ -283,6 +283,7 @@ fn run_simulation(
             .collect(),
         normal_force_range_n: [st.normal_range.0, st.normal_range.1],
         max_sinkage_mm: mm(st.max_depth),
+        ground_power_mw: st.mean_ground_power().map(|w| w * 1e3),
         loaded_contacts_range: [st.contacts_range.0, st.contacts_range.1],
         closure_residual_mm: mm(diagnostics.closure_residual.unwrap_or(0.0)),
         reused_steps: diagnostics.reused_steps,

@@ -123,7 +123,7 @@ pub fn run(args: &Args) -> Result<()> {
             .collect();
         say!("  travel per cycle (mm): {}", travel.join(", "));
         say!(
-            "  contacts: {}-{} loaded, normal force {:.3}-{:.2} N, sinkage up to {:.3} mm, slip {} of body speed",
+            "  contacts: {}-{} loaded, normal force {:.3}-{:.2} N, sinkage up to {:.3} mm, slip {} of body speed, friction power {}",
             s.loaded_contacts_range[0],
             s.loaded_contacts_range[1],
             s.normal_force_range_n[0],
@@ -131,7 +131,10 @@ pub fn run(args: &Args) -> Result<()> {
             s.max_sinkage_mm,
             s.slip
                 .map(|v| format!("{v:.3}"))
-                .unwrap_or_else(|| "- (no motion)".into())
+                .unwrap_or_else(|| "- (no motion)".into()),
+            s.ground_power_mw
+                .map(|p| format!("{p:.3} mW"))
+                .unwrap_or_else(|| "-".into())
         );
         if let (Some(rms), Some(max), Some(gap_rms), Some(gap_max)) = (
             s.joint_tracking_rms_deg,

@@ -20,7 +20,7 @@ pub use actuation::Drive;
 
 use crate::engine::Engine;
 use crate::hardware::{BusConfig, MotorParams};
-use crate::simulation::{ContactStats, Diagnostics, JointStats, SimError};
+use crate::simulation::{ContactStats, Diagnostics, JointStats, SimError, StepStats};
 use crate::terrain::Terrain;
 use actuation::{Firmware, HingeState};
 use mesh::Mesh;
@@ -330,10 +330,13 @@ impl<'a> Rapier<'a> {
     }
 
     /// Loaded contacts of the robot on the ground: normal forces, slip speeds, depth.
-    fn contacts(&self, dt: f64, normals: &mut Vec<f64>, slips: &mut Vec<f64>) -> f64 {
+    /// The loaded contacts' normal forces (N) and slip speeds (m/s); the deepest
+    /// penetration (m) and the power friction dissipates (W).
+    fn contacts(&self, dt: f64, normals: &mut Vec<f64>, slips: &mut Vec<f64>) -> (f64, f64) {
         normals.clear();
         slips.clear();
         let mut depth: f64 = 0.0;
+        let mut power = 0.0;
         for pair in self.world.narrow_phase.contact_pairs_with(self.mesh.ground) {
             let PairContacts::Rigid(rc) = &pair.contacts else {
                 continue;
@@ -358,13 +361,15 @@ impl<'a> Rapier<'a> {
                     let local = if robot_is_1 { p.local_p1 } else { p.local_p2 };
                     let at = collider.position() * local;
                     let v = body.velocity_at_point(at);
+                    let slip = v.x.hypot(v.y);
                     normals.push(p.data.impulse / dt);
-                    slips.push(v.x.hypot(v.y));
+                    slips.push(slip);
+                    power += p.data.tangent_impulse.norm() / dt * slip;
                     depth = depth.max(-p.dist);
                 }
             }
         }
-        depth
+        (depth, power)
     }
 }
 
@@ -474,10 +479,10 @@ impl Engine for Rapier<'_> {
         }
         self.measure(schedule, t + dt);
         let (mut normals, mut slips) = (Vec::new(), Vec::new());
-        let depth = self.contacts(dt, &mut normals, &mut slips);
+        let (depth, power) = self.contacts(dt, &mut normals, &mut slips);
         let last = self.last_com.replace(com).unwrap_or(com);
         let speed = (com - last).truncate().length() / dt;
-        stats.record(&normals, &slips, speed, depth);
+        stats.record_step(&StepStats::of(&normals, &slips, speed, depth).with_power(power));
         Ok(())
     }
 

@@ -13,7 +13,7 @@
 use super::{BodySample, Part, ShapeBody, ShapeConfig};
 use crate::contact::stance::orientation;
 use crate::engine::{Engine, RUNAWAY_SPEED, RUNAWAY_SPIN};
-use crate::simulation::{ContactStats, Diagnostics, SimError};
+use crate::simulation::{ContactStats, Diagnostics, SimError, StepStats};
 use crate::terrain::Terrain;
 use nalgebra::{Matrix3, Matrix6, Rotation3, UnitQuaternion, Vector3, Vector6};
 use wormesh_core::kinematics::Pose2;
@@ -119,6 +119,7 @@ impl Engine for Inertial<'_> {
         let mut normals = Vec::with_capacity(sample.points.len());
         let mut slips = Vec::with_capacity(sample.points.len());
         let mut depth_max: f64 = 0.0;
+        let mut power = 0.0;
         let elements = &models.layout.elements;
         let plane = terrain.ground().plane_height().is_some();
         for ((p, pr), &e) in sample.points.iter().zip(&sample.point_rates).zip(elements) {
@@ -147,6 +148,7 @@ impl Engine for Inertial<'_> {
             torque += o.cross(&f);
             normals.push(n);
             slips.push(u.norm());
+            power += ft.norm() * u.norm();
             // With the contact damping (vertical).
             let mut df = Matrix3::zeros();
             df.fixed_view_mut::<2, 2>(0, 0).copy_from(&dfu);
@@ -183,7 +185,7 @@ impl Engine for Inertial<'_> {
         self.c += self.v * dt;
         self.q = UnitQuaternion::from_scaled_axis(self.omega * dt) * self.q;
         let speed = self.v.xy().norm();
-        stats.record(&normals, &slips, speed, depth_max);
+        stats.record_step(&StepStats::of(&normals, &slips, speed, depth_max).with_power(power));
         let runaway = self.v.norm() > RUNAWAY_SPEED
             || self.omega.norm() > RUNAWAY_SPIN
             || depth_max > 0.5 * models.cm_size();

@@ -235,7 +235,9 @@ impl Engine for QuasiStatic<'_> {
         let (nu, _) = min_dissipation(law, &contacts, pull, self.twist, self.eps_min)
             .ok_or_else(|| SimError::unstable(t_mid, "no friction balance (no loaded contact)"))?;
         let slips: Vec<f64> = contacts.iter().map(|c| c.slip(&nu).norm()).collect();
-        let step_stats = StepStats::of(&s.normals, &slips, nu[0].hypot(nu[1]), s.max_depth);
+        let power: f64 = contacts.iter().zip(&slips).map(|(c, s)| c.load * s).sum();
+        let step_stats =
+            StepStats::of(&s.normals, &slips, nu[0].hypot(nu[1]), s.max_depth).with_power(power);
         stats.record_step(&step_stats);
         // The twist in the body's heading frame at the midpoint, applied from the start pose.
         let (sn, cs) = theta_mid.sin_cos();
