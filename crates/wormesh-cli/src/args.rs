@@ -1,6 +1,6 @@
 //! Options shared by the commands: the gait, the formation, the engine.
 
-use anyhow::{bail, Result};
+use anyhow::Result;
 use std::path::PathBuf;
 use wormesh_core::{Formation, Gait};
 use wormesh_sim::EngineConfig;
@@ -81,28 +81,20 @@ pub struct EngineArgs {
 impl EngineArgs {
     /// The source with the settings applied.
     pub fn source(&self) -> Result<Source> {
-        let mut source = Source::parse(self.name())?;
-        match &mut source {
-            Source::Engine(EngineConfig::Rapier(c)) => {
-                c.substep = self.substep.unwrap_or(c.substep);
-                c.iterations = self.iterations.unwrap_or(c.iterations);
-            }
-            _ if self.substep.is_some() || self.iterations.is_some() => bail!(
-                "`--substep` and `--iterations` set the rapier engine's solver: add `--engine rapier` or `--engine rapier-firmware`"
-            ),
-            _ => {}
-        }
-        Ok(source)
+        Ok(Source::with_solver(
+            self.name(),
+            self.substep,
+            self.iterations,
+        )?)
     }
 
     /// The engine (not the kinematic model), with the settings applied.
     pub fn engine(&self) -> Result<EngineConfig> {
-        match self.source()? {
-            Source::Engine(e) => Ok(e),
-            Source::Kinematics => {
-                bail!("`--engine kinematics` is the kinematic model: run it with `wormesh predict`")
-            }
-        }
+        Ok(Source::engine_with_solver(
+            self.name(),
+            self.substep,
+            self.iterations,
+        )?)
     }
 }
 

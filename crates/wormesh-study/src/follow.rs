@@ -9,9 +9,10 @@ use crate::progress::{Cancel, Progress};
 use serde::Serialize;
 use std::path::{Path as FsPath, PathBuf};
 use wormesh_control::{
-    Decision, HeadingMode, MocapConfig, MotionCapture, Path, Pilot, VelocityTable,
+    Decision, HeadingMode, Lattice, MocapConfig, MotionCapture, Path, Pilot, VelocityTable,
 };
 use wormesh_core::angle::wrap_pi;
+use wormesh_core::kinematics::NoSlip;
 use wormesh_core::kinematics::Pose2;
 use wormesh_core::{Formation, GaitSequence};
 use wormesh_export::plot::{self, LinePlot, Plot, Series};
@@ -139,6 +140,8 @@ pub struct Followed {
     pub plot: PathBuf,
     /// The gaits the run went through and their changes.
     pub schedule: Option<GaitSequence>,
+    /// The ground-frame trajectory of the COM and every CM, SI.
+    pub trajectory: wormesh_core::trajectory::Trajectory,
 }
 
 /// One row of `cycles.csv`: the loop's state at a cycle boundary.
@@ -559,6 +562,7 @@ fn run(
         summary_json,
         plot: stem.with_extension("png"),
         schedule,
+        trajectory: sim.trajectory,
     })
 }
 
@@ -667,4 +671,110 @@ pub fn read_table(file: &FsPath) -> Result<VelocityTable, StudyError> {
         &file.display().to_string(),
         &text,
     )?)
+}
+
+/// The velocity table `--controller` names for `formation`: `builtin` (measured with the
+/// shape engine on the imc formation, flat ground), `kinematic` (the analytic no-slip
+/// model), `table:FILE` (from `wormesh control table`) or `calibrated:FILE` (a model from
+/// `wormesh calibrate model`).
+pub fn controller_table(name: &str, formation: &Formation) -> Result<VelocityTable, StudyError> {
+    let (kind, file) = match name.split_once(':') {
+        Some((k, f)) => (k, Some(f)),
+        None => (name, None),
+    };
+    let flat = terrain_key(&crate::inputs::terrain(None)?);
+    Ok(match (kind, file) {
+        ("builtin", None) => VelocityTable::builtin()?,
+        ("kinematic", None) => {
+            VelocityTable::of_model(formation, &Lattice::standard(), &NoSlip, &flat)?
+        }
+        ("table", Some(f)) => read_table(FsPath::new(f))?,
+        ("calibrated", Some(f)) => {
+            let model = crate::inputs::model(FsPath::new(f))?;
+            VelocityTable::of_model(formation, &Lattice::standard(), &model, &flat)?
+        }
+        _ => {
+            return Err(StudyError::Invalid(format!(
+                "`--controller` = {name} is not a controller: allowed `builtin`, `kinematic`, \
+                 `table:FILE` (from `wormesh control table`) or `calibrated:FILE` (from \
+                 `wormesh calibrate model`)"
+            )))
+        }
+    })
+}
+
+/// The path of `--path`: a preset (`square`, `circle`, `figure8`, `slalom`) or a TOML
+/// file of waypoints.
+pub fn path(arg: &str) -> Result<Path, StudyError> {
+    Ok(match Path::preset(arg) {
+        Ok(preset) => preset,
+        Err(_) if FsPath::new(arg).is_file() => {
+            let text = std::fs::read_to_string(arg).map_err(|error| StudyError::Read {
+                path: arg.into(),
+                error,
+            })?;
+            Path::from_toml(arg, &text)?
+        }
+        Err(not_preset) => {
+            return Err(StudyError::Invalid(format!(
+                "{not_preset} (no file of that name either)"
+            )))
+        }
+    })
+}
+
+/// The names `--heading` takes.
+pub const HEADING_NAMES: [&str; 4] = ["hold", "tangent", "waypoints", "free"];
+
+/// What the heading does along `path` (named `name`) for `--heading` (one of
+/// [`HEADING_NAMES`]; None: waypoints for a path with headings, else hold).
+pub fn heading_mode(arg: Option<&str>, path: &Path, name: &str) -> Result<HeadingMode, StudyError> {
+    Ok(match arg {
+        Some("hold") => HeadingMode::Hold,
+        Some("tangent") => HeadingMode::Tangent,
+        Some("free") => HeadingMode::Free,
+        Some("waypoints") if path.headings.is_none() => {
+            return Err(StudyError::Invalid(format!(
+                "`--heading waypoints`: path `{name}` gives no headings (add `heading_deg` to \
+                 every waypoint, or choose hold, tangent or free)"
+            )))
+        }
+        Some("waypoints") => HeadingMode::Waypoints,
+        Some(other) => {
+            return Err(StudyError::Invalid(format!(
+                "`--heading` = {other} is unknown: allowed {}",
+                HEADING_NAMES.join(", ")
+            )))
+        }
+        None if path.headings.is_some() => HeadingMode::Waypoints,
+        None => HeadingMode::Hold,
+    })
+}
+
+/// The straight path to the goal (`X_MM`, `Y_MM`, optional heading in deg), checked.
+pub fn goal_path(
+    x_mm: f64,
+    y_mm: f64,
+    heading_deg: Option<f64>,
+) -> Result<(Path, HeadingMode), StudyError> {
+    let far = wormesh_control::path::MAX_EXTENT * 1e3;
+    for (field, v) in [("X_MM", x_mm), ("Y_MM", y_mm)] {
+        if !(v.is_finite() && v.abs() <= far) {
+            return Err(StudyError::Invalid(format!(
+                "`{field}` = {v:e} mm is out of range: allowed [-{far:e}, {far:e}] mm"
+            )));
+        }
+    }
+    if let Some(h) = heading_deg.filter(|h| !(h.is_finite() && h.abs() <= 360.0)) {
+        return Err(StudyError::Invalid(format!(
+            "`--heading` = {h:e} deg is out of range: allowed [-360, 360] deg"
+        )));
+    }
+    let path = Path::to_goal([x_mm * 1e-3, y_mm * 1e-3], heading_deg.map(f64::to_radians))?;
+    let heading = if heading_deg.is_some() {
+        HeadingMode::Waypoints
+    } else {
+        HeadingMode::Free
+    };
+    Ok((path, heading))
 }

@@ -4,6 +4,7 @@
 use crate::error::{Context, StudyError};
 use std::path::Path;
 use wormesh_core::gait::{inherit, presets};
+use wormesh_core::kinematics::Calibrated;
 use wormesh_core::{Formation, Gait, GaitSpec};
 use wormesh_sim::{Terrain, TerrainSpec};
 
@@ -19,7 +20,7 @@ fn read(path: &str) -> Result<String, StudyError> {
 /// after them (`table4 (sigma=1.5pi)`) unless they set its `name`: its results never pass
 /// for the preset's.
 pub fn gait_spec(gait: &str, sets: &[String]) -> Result<GaitSpec, StudyError> {
-    let mut spec = if let Some(text) = presets::text(gait) {
+    let spec = if let Some(text) = presets::text(gait) {
         GaitSpec::from_toml(text)?
     } else if Path::new(gait).is_file() {
         let mut spec = GaitSpec::from_toml(&read(gait)?).context(|| format!("gait file {gait}"))?;
@@ -35,7 +36,18 @@ pub fn gait_spec(gait: &str, sets: &[String]) -> Result<GaitSpec, StudyError> {
             presets::names().join(", ")
         )));
     };
-    spec = inherit(&spec)?;
+    with_sets(spec, sets)
+}
+
+/// The gait spec of gait TOML `text` (errors say they are in `what`), with `preset`
+/// inheritance and the `NAME=VALUE` overrides `sets` applied in order, as [`gait_spec`].
+pub fn gait_spec_of_text(text: &str, what: &str, sets: &[String]) -> Result<GaitSpec, StudyError> {
+    let spec = GaitSpec::from_toml(text).context(|| what.to_string())?;
+    with_sets(spec, sets)
+}
+
+fn with_sets(spec: GaitSpec, sets: &[String]) -> Result<GaitSpec, StudyError> {
+    let mut spec = inherit(&spec)?;
     for s in sets {
         spec.set(s)?;
     }
@@ -81,13 +93,51 @@ pub fn terrain_spec(path: Option<&str>) -> Result<TerrainSpec, StudyError> {
     match path {
         None => Ok(TerrainSpec::default()),
         Some(p) => {
-            let mut spec =
-                TerrainSpec::from_toml(&read(p)?).context(|| format!("terrain file {p}"))?;
             // A height field's file is found beside the terrain file.
-            spec.dir = std::path::Path::new(p).parent().map(|d| d.to_path_buf());
-            Ok(spec)
+            let dir = std::path::Path::new(p).parent();
+            terrain_spec_of_text(&read(p)?, &format!("terrain file {p}"), dir)
         }
     }
+}
+
+/// The terrain spec of TOML `text` (errors say they are in `what`); a height field's
+/// file is found in `dir`.
+pub fn terrain_spec_of_text(
+    text: &str,
+    what: &str,
+    dir: Option<&Path>,
+) -> Result<TerrainSpec, StudyError> {
+    let mut spec = TerrainSpec::from_toml(text).context(|| what.to_string())?;
+    spec.dir = dir.map(Path::to_path_buf);
+    Ok(spec)
+}
+
+/// The terrain of TOML `text`, validated (errors say they are in `what`).
+pub fn terrain_of_text(text: &str, what: &str, dir: Option<&Path>) -> Result<Terrain, StudyError> {
+    terrain_spec_of_text(text, what, dir)?
+        .build()
+        .context(|| what.to_string())
+}
+
+/// A calibrated side-velocity model: the JSON file of `wormesh calibrate model`.
+pub fn model(path: &Path) -> Result<Calibrated, StudyError> {
+    let text = std::fs::read_to_string(path).map_err(|error| StudyError::Read {
+        path: path.to_path_buf(),
+        error,
+    })?;
+    let m: Calibrated = serde_json::from_str(&text).map_err(|e| {
+        StudyError::Invalid(format!(
+            "model file {}: not a calibrated model (from `wormesh calibrate model`): {e}",
+            path.display()
+        ))
+    })?;
+    if let Some(why) = m.incompatibility() {
+        return Err(StudyError::Invalid(format!(
+            "model file {}: {why} (make it anew with `wormesh calibrate model`)",
+            path.display()
+        )));
+    }
+    Ok(m)
 }
 
 /// The terrain of a TOML file (or the default flat ground), validated.

@@ -12,6 +12,7 @@ use wormesh_core::analysis::{summarize, MotionSummary};
 use wormesh_core::gait::JointTargets;
 use wormesh_core::kinematics::{predict as kinematic_prediction, Prediction, SideVelocityModel};
 use wormesh_core::shape::ShapeSolver;
+use wormesh_core::trajectory::Trajectory;
 use wormesh_core::{Formation, Gait};
 use wormesh_export::summary::{
     engine_settings, write_json, Inputs, Motion, PredictionSummary, Provenance, ShapeSummary,
@@ -40,8 +41,9 @@ pub struct Simulate {
     pub skip_cycles: Option<usize>,
     /// Time step, s (None: the engine's default).
     pub dt: Option<f64>,
-    /// Output folder.
-    pub out: PathBuf,
+    /// Output folder; None: nothing written (the results only returned, as the Python
+    /// package asks for them).
+    pub out: Option<PathBuf>,
     /// Replace a folder that holds another run's results.
     pub force: bool,
     /// What asked for it.
@@ -87,10 +89,12 @@ pub struct Simulated {
     pub motion: MotionSummary,
     /// The bodies the plot shows.
     pub shown: Vec<String>,
-    /// The summary file.
-    pub summary_json: PathBuf,
-    /// The plot (PNG; an SVG beside it).
-    pub plot: PathBuf,
+    /// The summary file (None: nothing written).
+    pub summary_json: Option<PathBuf>,
+    /// The plot (PNG; an SVG beside it; None: nothing written).
+    pub plot: Option<PathBuf>,
+    /// The ground-frame trajectory of the COM and every CM, SI.
+    pub trajectory: Trajectory,
 }
 
 /// Steps between flushes of the trajectory file and progress reports.
@@ -146,13 +150,16 @@ pub fn simulate(
             &format!("at most {MAX_SAMPLES:e} trajectory samples (about 2 GB of CSV)"),
         ));
     }
+    let Some(out) = &job.out else {
+        return run_simulation(job, None, sim, skip, wall, progress, cancel);
+    };
     let source = Source::Engine(job.engine.clone());
     let engine = serde_json::json!({
         "name": source.name(),
         "settings": engine_settings(&job.engine, Some(sim.dt())),
     });
     let mut folder = RunFolder::claim(
-        &job.out,
+        out,
         "simulate",
         run_settings(
             formation,
@@ -167,7 +174,15 @@ pub fn simulate(
     )?;
     // Files of an earlier run without a record would otherwise stay beside a failed one.
     folder.clear(&["summary.json", "paths.png", "paths.svg"]);
-    let result = run_simulation(job, &mut folder, sim, skip, wall, progress, cancel);
+    let result = run_simulation(
+        job,
+        Some((out, &mut folder)),
+        sim,
+        skip,
+        wall,
+        progress,
+        cancel,
+    );
     match result {
         Ok(done) if done.summary.interrupted => {
             let at = format!("stopped at t = {:.2} s", done.summary.sim_s);
@@ -180,7 +195,7 @@ pub fn simulate(
 
 fn run_simulation(
     job: &Simulate,
-    folder: &mut RunFolder,
+    mut folder: Option<(&PathBuf, &mut RunFolder)>,
     mut sim: Simulation,
     skip: usize,
     wall: std::time::Instant,
@@ -188,17 +203,25 @@ fn run_simulation(
     cancel: &Cancel,
 ) -> Result<Simulated, StudyError> {
     let (formation, gait) = (&job.formation, &job.gait);
-    let csv_path = job.out.join("trajectory.csv");
-    let mut csv = TrajectoryWriter::create(&csv_path, &sim.trajectory.bodies)?;
-    folder.wrote(&csv_path)?;
-    csv.write_new(&sim.trajectory)?;
+    let csv_path = folder.as_ref().map(|(out, _)| out.join("trajectory.csv"));
+    let mut csv = match (&csv_path, &mut folder) {
+        (Some(path), Some((_, folder))) => {
+            let mut csv = TrajectoryWriter::create(path, &sim.trajectory.bodies)?;
+            folder.wrote(path)?;
+            csv.write_new(&sim.trajectory)?;
+            Some(csv)
+        }
+        _ => None,
+    };
     progress.start("simulating", sim.total_steps() as u64);
     let mut written = Ok(());
     let mut reported = 0;
     let stepped = sim.run(|sim| {
         let n = sim.steps_done();
         if n % REPORT_EVERY == 0 || sim.done() {
-            written = csv.write_new(&sim.trajectory).and_then(|_| csv.flush());
+            if let Some(csv) = &mut csv {
+                written = csv.write_new(&sim.trajectory).and_then(|_| csv.flush());
+            }
             progress.advance((n - reported) as u64);
             reported = n;
         }
@@ -206,14 +229,20 @@ fn run_simulation(
     });
     progress.finish();
     written?;
-    csv.write_new(&sim.trajectory)?;
-    csv.flush()?;
+    if let Some(csv) = &mut csv {
+        csv.write_new(&sim.trajectory)?;
+        csv.flush()?;
+    }
     if let Err(e) = stepped {
-        return Err(StudyError::Invalid(format!(
-            "{e}; the trajectory up to there ({} samples) is in {}",
-            sim.trajectory.len(),
-            csv_path.display()
-        )));
+        let kept = match &csv_path {
+            Some(path) => format!(
+                "; the trajectory up to there ({} samples) is in {}",
+                sim.trajectory.len(),
+                path.display()
+            ),
+            None => String::new(),
+        };
+        return Err(StudyError::Invalid(format!("{e}{kept}")));
     }
     let interrupted = !sim.done();
     let period = gait.period();
@@ -239,10 +268,14 @@ fn run_simulation(
         formation.name,
         source.label()
     );
-    let stem = job.out.join("paths");
     let frame = Some(summary.frame_heading);
-    for file in plot::write(&stem, &plot::paths(&title, &sim.trajectory, &names, frame))? {
-        folder.wrote(&file)?;
+    let mut plot_png = None;
+    if let Some((out, folder)) = &mut folder {
+        let stem = out.join("paths");
+        for file in plot::write(&stem, &plot::paths(&title, &sim.trajectory, &names, frame))? {
+            folder.wrote(&file)?;
+        }
+        plot_png = Some(stem.with_extension("png"));
     }
     let wall_s = wall.elapsed().as_secs_f64();
     let record = SimulationSummary {
@@ -287,31 +320,40 @@ fn run_simulation(
         loop_gap_rms_mm: joints.map(|j| mm(j.loop_gap_rms)),
         loop_gap_max_mm: joints.map(|j| mm(j.loop_gap_max)),
         interrupted,
-        trajectory_csv: csv_path.display().to_string(),
+        trajectory_csv: csv_path
+            .as_ref()
+            .map(|p| p.display().to_string())
+            .unwrap_or_default(),
         inputs: Inputs::of(formation, gait, Some(&job.terrain)),
         provenance: job.provenance.clone(),
     };
-    let summary_json = job.out.join("summary.json");
-    write_json(&summary_json, &record)?;
-    folder.wrote(&summary_json)?;
+    let mut summary_json = None;
+    if let Some((out, folder)) = &mut folder {
+        let path = out.join("summary.json");
+        write_json(&path, &record)?;
+        folder.wrote(&path)?;
+        summary_json = Some(path);
+    }
     Ok(Simulated {
         summary: record,
         motion: summary,
         shown,
         summary_json,
-        plot: stem.with_extension("png"),
+        plot: plot_png,
+        trajectory: sim.trajectory,
     })
 }
 
 /// A kinematic prediction (Eqs. 2-9) of `gait` on `formation` over `cycles` cycles,
 /// sampled `samples_per_cycle` times a cycle: `trajectory.csv` and `summary.json` in
-/// `out` (claimed as [`RunFolder`]; `force` replaces another run's results).
+/// `out` (claimed as [`RunFolder`]; `force` replaces another run's results; None: nothing
+/// written).
 pub fn predict(
     formation: &Formation,
     gait: &Gait,
     model: &dyn SideVelocityModel,
     (cycles, samples_per_cycle): (f64, usize),
-    (out, force): (&Path, bool),
+    (out, force): (Option<&Path>, bool),
     provenance: Provenance,
 ) -> Result<(Prediction, PredictionSummary), StudyError> {
     if !(cycles.is_finite() && cycles > 0.0 && cycles <= 1e6) {
@@ -335,20 +377,23 @@ pub fn predict(
             &format!("at most {MAX_SAMPLES:e} trajectory samples"),
         ));
     }
-    let mut folder = RunFolder::claim(
-        out,
-        "predict",
-        run_settings(
-            formation,
-            gait,
-            None,
-            serde_json::json!({"name": "kinematics", "model": model.name()}),
-            serde_json::json!({"cycles": cycles, "samples_per_cycle": samples_per_cycle}),
-        ),
-        provenance.clone(),
-        Rerun::Replace,
-        force,
-    )?;
+    let mut folder = match out {
+        Some(out) => Some(RunFolder::claim(
+            out,
+            "predict",
+            run_settings(
+                formation,
+                gait,
+                None,
+                serde_json::json!({"name": "kinematics", "model": model.name()}),
+                serde_json::json!({"cycles": cycles, "samples_per_cycle": samples_per_cycle}),
+            ),
+            provenance.clone(),
+            Rerun::Replace,
+            force,
+        )?),
+        None => None,
+    };
     let result = (|| {
         let p = kinematic_prediction(formation, gait, model, cycles, samples_per_cycle);
         // The engines' runaway limits.
@@ -359,6 +404,10 @@ pub fn predict(
                 p.model, t.v_x, t.v_y, t.omega
             )));
         }
+        let (Some(out), Some(folder)) = (out, folder.as_mut()) else {
+            let summary = PredictionSummary::new(formation, gait, &p, "", provenance);
+            return Ok((p, summary));
+        };
         let csv = out.join("trajectory.csv");
         write_trajectory(&csv, &p.trajectory)?;
         folder.wrote(&csv)?;
@@ -369,37 +418,58 @@ pub fn predict(
         folder.wrote(&path)?;
         Ok((p, summary))
     })();
-    folder.close(result)
+    match &mut folder {
+        Some(folder) => folder.close(result),
+        None => result,
+    }
+}
+
+/// The solved shapes of [`shape`], SI: one row an instant.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Shapes {
+    /// The instants, s.
+    pub t: Vec<f64>,
+    /// Closure residual of each instant, m.
+    pub residual_m: Vec<f64>,
+    /// Spring energy of each instant, J.
+    pub energy_j: Vec<f64>,
+    /// Every CM's pose at each instant (instant-major, CMs in the formation's order): x, y,
+    /// z in m and roll, pitch, yaw in rad, in the mesh frame.
+    pub poses: Vec<[f64; 6]>,
 }
 
 /// The closed mesh shape of `gait` at `samples` instants of one cycle: `shape.csv` (every
-/// CM's pose, mm and degrees) in `out`, and its summary; `progress` counts the instants.
+/// CM's pose, mm and degrees) in `out` (None: nothing written), its summary and the
+/// shapes; `progress` counts the instants.
 pub fn shape(
     formation: &Formation,
     gait: &Gait,
     samples: usize,
-    (out, force): (&Path, bool),
+    (out, force): (Option<&Path>, bool),
     provenance: Provenance,
     progress: &dyn Progress,
-) -> Result<ShapeSummary, StudyError> {
+) -> Result<(ShapeSummary, Shapes), StudyError> {
     if !(1..=100_000).contains(&samples) {
         return Err(StudyError::out_of_range("--samples", samples, "1..=100000"));
     }
     wormesh_core::shape::check_size(formation)?;
-    let mut folder = RunFolder::claim(
-        out,
-        "shape",
-        run_settings(
-            formation,
-            gait,
-            None,
-            serde_json::Value::Null,
-            serde_json::json!({"samples": samples}),
-        ),
-        provenance.clone(),
-        Rerun::Replace,
-        force,
-    )?;
+    let mut folder = match out {
+        Some(out) => Some(RunFolder::claim(
+            out,
+            "shape",
+            run_settings(
+                formation,
+                gait,
+                None,
+                serde_json::Value::Null,
+                serde_json::json!({"samples": samples}),
+            ),
+            provenance.clone(),
+            Rerun::Replace,
+            force,
+        )?),
+        None => None,
+    };
     let mut solver = ShapeSolver::new(formation, gait);
     let mut text = String::from("t_s,residual_mm,residual_deg,energy_mJ");
     for c in formation.cells() {
@@ -408,6 +478,7 @@ pub fn shape(
         }
     }
     text.push('\n');
+    let mut shapes = Shapes::default();
     let (mut res_m, mut res_rad, mut max_angle, mut max_energy, mut iters) =
         (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0);
     progress.start("mesh shape", samples as u64);
@@ -420,6 +491,9 @@ pub fn shape(
         max_angle = max_angle.max(s.max_passive_angle(formation));
         max_energy = max_energy.max(s.energy);
         iters = iters.max(s.iterations);
+        shapes.t.push(t);
+        shapes.residual_m.push(s.residual_m);
+        shapes.energy_j.push(s.energy);
         text.push_str(&format!(
             "{t:.6},{:.3e},{:.3e},{:.6}",
             s.residual_m * 1e3,
@@ -427,12 +501,13 @@ pub fn shape(
             s.energy * 1e3
         ));
         for p in &s.cms {
-            let v = p.translation.vector * 1e3;
+            let v = p.translation.vector;
             let (r, pi, y) = p.rotation.euler_angles();
+            shapes.poses.push([v.x, v.y, v.z, r, pi, y]);
             for x in [
-                v.x,
-                v.y,
-                v.z,
+                v.x * 1e3,
+                v.y * 1e3,
+                v.z * 1e3,
                 r.to_degrees(),
                 pi.to_degrees(),
                 y.to_degrees(),
@@ -443,11 +518,15 @@ pub fn shape(
         text.push('\n');
     }
     progress.finish();
-    let path = out.join("shape.csv");
-    write_file(&path, &text)?;
-    folder.wrote(&path)?;
-    folder.end(Status::Finished, None)?;
-    Ok(ShapeSummary {
+    let mut shape_csv = String::new();
+    if let (Some(out), Some(folder)) = (out, folder.as_mut()) {
+        let path = out.join("shape.csv");
+        write_file(&path, &text)?;
+        folder.wrote(&path)?;
+        folder.end(Status::Finished, None)?;
+        shape_csv = path.display().to_string();
+    }
+    let summary = ShapeSummary {
         gait: gait.name.clone(),
         formation: formation.name.clone(),
         closure_equations: solver.equations(),
@@ -460,9 +539,10 @@ pub fn shape(
         max_energy_mj: max_energy * 1e3,
         max_iterations: iters,
         samples,
-        shape_csv: path.display().to_string(),
+        shape_csv,
         provenance,
-    })
+    };
+    Ok((summary, shapes))
 }
 
 /// The joint targets (Eq. 1, every joint of Table 1) and motor targets (phi_1, phi_2 of

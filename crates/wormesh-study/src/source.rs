@@ -45,6 +45,45 @@ impl Source {
         })
     }
 
+    /// The source of `name` with the rapier engines' solver settings (`--substep` s,
+    /// `--iterations`), which the other sources refuse.
+    pub fn with_solver(
+        name: &str,
+        substep: Option<f64>,
+        iterations: Option<usize>,
+    ) -> Result<Self, StudyError> {
+        let mut source = Self::parse(name)?;
+        match &mut source {
+            Self::Engine(EngineConfig::Rapier(c)) => {
+                c.substep = substep.unwrap_or(c.substep);
+                c.iterations = iterations.unwrap_or(c.iterations);
+            }
+            _ if substep.is_some() || iterations.is_some() => {
+                return Err(StudyError::Invalid(
+                    "`--substep` and `--iterations` set the rapier engine's solver: add `--engine rapier` or `--engine rapier-firmware`".into(),
+                ))
+            }
+            _ => {}
+        }
+        Ok(source)
+    }
+
+    /// The engine of `name` (not the kinematic model) with the solver settings of
+    /// [`Source::with_solver`].
+    pub fn engine_with_solver(
+        name: &str,
+        substep: Option<f64>,
+        iterations: Option<usize>,
+    ) -> Result<EngineConfig, StudyError> {
+        match Self::with_solver(name, substep, iterations)? {
+            Self::Engine(e) => Ok(e),
+            Self::Kinematics => Err(StudyError::Invalid(
+                "`--engine kinematics` is the kinematic model: run it with `wormesh predict`"
+                    .into(),
+            )),
+        }
+    }
+
     /// Its name in [`SOURCE_NAMES`].
     pub fn name(&self) -> &'static str {
         match self {

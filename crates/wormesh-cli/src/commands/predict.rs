@@ -2,7 +2,7 @@
 
 use crate::args::{stem, GaitArgs};
 use crate::say::say;
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, Result};
 use std::path::PathBuf;
 use wormesh_core::kinematics::calibrated::OutsideDomain;
 use wormesh_core::kinematics::{Calibrated, NoSlip, SideVelocityModel};
@@ -41,28 +41,14 @@ pub struct Args {
     pub json: bool,
 }
 
-pub(crate) fn load_model(path: &PathBuf) -> Result<Calibrated> {
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("reading model {}", path.display()))?;
-    let m: Calibrated = serde_json::from_str(&text).with_context(|| {
-        format!(
-            "model file {}: not a calibrated model (from `wormesh calibrate model`)",
-            path.display()
-        )
-    })?;
-    if let Some(why) = m.incompatibility() {
-        bail!(
-            "model file {}: {why} (make it anew with `wormesh calibrate model`)",
-            path.display()
-        );
-    }
-    Ok(m)
+pub(crate) fn load_model(path: &std::path::Path) -> Result<Calibrated> {
+    Ok(wormesh_study::inputs::model(path)?)
 }
 
 /// Runs `wormesh predict`.
 pub fn run(args: &Args) -> Result<()> {
     let (formation, gait) = args.gait.load()?;
-    let calibrated = args.model.as_ref().map(load_model).transpose()?;
+    let calibrated = args.model.as_deref().map(load_model).transpose()?;
     if let (Some(m), Some(path)) = (&calibrated, &args.model) {
         if let Err(outside) = m.domain_check(&formation, &gait) {
             let what = format!("model {}: {outside}", path.display());
@@ -97,7 +83,7 @@ pub fn run(args: &Args) -> Result<()> {
         &gait,
         model,
         (args.cycles, args.samples_per_cycle),
-        (&out, args.force),
+        (Some(&out), args.force),
         Provenance::of_this_process(),
     )?;
     if args.json {

@@ -35,11 +35,11 @@ pub fn run(args: &Args) -> Result<()> {
         let formation = args.gait.formation.as_deref().map(stem).unwrap_or("");
         jobs::default_folder("shape", &[&gait.name, formation])
     });
-    let s = jobs::shape(
+    let (s, _) = jobs::shape(
         &formation,
         &gait,
         args.samples,
-        (&out, args.force),
+        (Some(&out), args.force),
         Provenance::of_this_process(),
         &Bar::new(args.json),
     )?;

@@ -69,7 +69,7 @@ pub fn run(args: &Args) -> Result<()> {
         cycles: args.cycles,
         skip_cycles: args.skip_cycles,
         dt: args.dt,
-        out,
+        out: Some(out.clone()),
         force: args.force,
         provenance: Provenance::of_this_process(),
     };
@@ -142,18 +142,19 @@ pub fn run(args: &Args) -> Result<()> {
         if s.interrupted {
             say!("  interrupted: the summary covers the finished cycles");
         }
+        let shown = |p: &Option<PathBuf>| p.as_ref().map(|p| p.display().to_string());
         say!(
             "  wrote {}, {}, {}",
             s.trajectory_csv,
-            done.summary_json.display(),
-            done.plot.display()
+            shown(&done.summary_json).unwrap_or_default(),
+            shown(&done.plot).unwrap_or_default()
         );
     }
     if s.interrupted {
         return Err(StudyError::Interrupted(format!(
             "stopped at t = {:.2} s; finished results kept in {}",
             s.sim_s,
-            job.out.display()
+            out.display()
         ))
         .into());
     }

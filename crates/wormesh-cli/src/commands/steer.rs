@@ -4,17 +4,16 @@
 use crate::args::{stem, EngineArgs};
 use crate::progress::{cancel, Bar};
 use crate::say::say;
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, Result};
 use std::path::PathBuf;
 use wormesh_control::{
     ControllerSettings, GaitController, HeadingMode, Lattice, MocapConfig, Path, VelocityTable,
 };
-use wormesh_core::kinematics::NoSlip;
 use wormesh_core::Formation;
 use wormesh_export::summary::Provenance;
 use wormesh_sim::{EngineConfig, Terrain};
-use wormesh_study::control_table::{measure_table, terrain_key};
-use wormesh_study::follow::{default_folder, follow, read_table, Follow};
+use wormesh_study::control_table::measure_table;
+use wormesh_study::follow::{default_folder, follow, Follow};
 use wormesh_study::open_loop::{open_loop, OpenLoopRow};
 use wormesh_study::{inputs, StudyError};
 
@@ -181,30 +180,9 @@ pub struct TableArgs {
     pub json: bool,
 }
 
-/// The velocity table `--controller` names, for `formation`.
 /// The velocity table of `--controller`.
 pub fn controller_table(name: &str, formation: &Formation) -> Result<VelocityTable> {
-    let (kind, file) = match name.split_once(':') {
-        Some((k, f)) => (k, Some(f)),
-        None => (name, None),
-    };
-    let flat = terrain_key(&inputs::terrain(None)?);
-    Ok(match (kind, file) {
-        ("builtin", None) => VelocityTable::builtin()?,
-        ("kinematic", None) => {
-            VelocityTable::of_model(formation, &Lattice::standard(), &NoSlip, &flat)?
-        }
-        ("table", Some(f)) => read_table(std::path::Path::new(f))?,
-        ("calibrated", Some(f)) => {
-            let model = crate::commands::predict::load_model(&PathBuf::from(f))?;
-            VelocityTable::of_model(formation, &Lattice::standard(), &model, &flat)?
-        }
-        _ => bail!(
-            "`--controller` = {name} is not a controller: allowed `builtin`, `kinematic`, \
-             `table:FILE` (from `wormesh control table`) or `calibrated:FILE` (from \
-             `wormesh calibrate model`)"
-        ),
-    })
+    Ok(wormesh_study::follow::controller_table(name, formation)?)
 }
 
 fn job(
@@ -335,51 +313,23 @@ fn report(job: &Follow, s: &SteerArgs) -> Result<()> {
 
 /// The path of `--path`: a preset or a TOML file of waypoints.
 pub fn load_path(arg: &str) -> Result<Path> {
-    Ok(match Path::preset(arg) {
-        Ok(preset) => preset,
-        Err(_) if std::path::Path::new(arg).is_file() => {
-            let text =
-                std::fs::read_to_string(arg).with_context(|| format!("reading path file {arg}"))?;
-            Path::from_toml(arg, &text)?
-        }
-        Err(not_preset) => bail!("{not_preset} (no file of that name either)"),
-    })
+    Ok(wormesh_study::follow::path(arg)?)
 }
 
 /// What the heading does along `path` (named `name`) for `--heading`.
 pub fn heading_mode(arg: Option<HeadingArg>, path: &Path, name: &str) -> Result<HeadingMode> {
-    Ok(match arg {
-        Some(HeadingArg::Hold) => HeadingMode::Hold,
-        Some(HeadingArg::Tangent) => HeadingMode::Tangent,
-        Some(HeadingArg::Free) => HeadingMode::Free,
-        Some(HeadingArg::Waypoints) if path.headings.is_none() => bail!(
-            "`--heading waypoints`: path `{name}` gives no headings (add `heading_deg` to every \
-             waypoint, or choose hold, tangent or free)"
-        ),
-        Some(HeadingArg::Waypoints) => HeadingMode::Waypoints,
-        None if path.headings.is_some() => HeadingMode::Waypoints,
-        None => HeadingMode::Hold,
-    })
+    let arg = arg.map(|a| match a {
+        HeadingArg::Hold => "hold",
+        HeadingArg::Tangent => "tangent",
+        HeadingArg::Waypoints => "waypoints",
+        HeadingArg::Free => "free",
+    });
+    Ok(wormesh_study::follow::heading_mode(arg, path, name)?)
 }
 
 /// The straight path to the goal (`X_MM`, `Y_MM`, optional heading in deg), checked.
 pub fn goal_path(x_mm: f64, y_mm: f64, heading_deg: Option<f64>) -> Result<(Path, HeadingMode)> {
-    let far = wormesh_control::path::MAX_EXTENT * 1e3;
-    for (field, v) in [("X_MM", x_mm), ("Y_MM", y_mm)] {
-        if !(v.is_finite() && v.abs() <= far) {
-            bail!("`{field}` = {v:e} mm is out of range: allowed [-{far:e}, {far:e}] mm");
-        }
-    }
-    if let Some(h) = heading_deg.filter(|h| !(h.is_finite() && h.abs() <= 360.0)) {
-        bail!("`--heading` = {h:e} deg is out of range: allowed [-360, 360] deg");
-    }
-    let path = Path::to_goal([x_mm * 1e-3, y_mm * 1e-3], heading_deg.map(f64::to_radians))?;
-    let heading = if heading_deg.is_some() {
-        HeadingMode::Waypoints
-    } else {
-        HeadingMode::Free
-    };
-    Ok((path, heading))
+    Ok(wormesh_study::follow::goal_path(x_mm, y_mm, heading_deg)?)
 }
 
 /// Runs `wormesh follow`.
