@@ -61,10 +61,12 @@
 pub mod contact;
 pub mod engine;
 pub mod hardware;
+pub mod scene;
 pub mod simulation;
 pub mod terrain;
 
 pub use engine::shape::BodyModel;
 pub use engine::{Engine, EngineConfig};
+pub use scene::Scene;
 pub use simulation::{ContactStats, Diagnostics, JointStats, RunConfig, SimError, Simulation};
 pub use terrain::{FrictionPatch, HeightField, Slope, Terrain, TerrainSpec};

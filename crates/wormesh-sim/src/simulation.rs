@@ -2,6 +2,7 @@
 //! trajectory and contact statistics recorded.
 
 use crate::engine::{Engine, EngineConfig};
+use crate::scene::Scene;
 use crate::terrain::Terrain;
 use thiserror::Error;
 use wormesh_core::schedule::GaitSchedule;
@@ -263,6 +264,13 @@ impl<'a> Simulation<'a> {
         }
         self.trajectory.push(t, heading, &self.points);
         Ok(())
+    }
+
+    /// The mesh in 3D now (the engine's [`Engine::scene`]): false when the engine cannot
+    /// tell.
+    pub fn scene(&mut self, scene: &mut Scene) -> bool {
+        let t = self.time();
+        self.engine.scene(self.schedule.as_ref(), t, scene)
     }
 
     /// The engine's name.

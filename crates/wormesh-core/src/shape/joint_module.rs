@@ -10,7 +10,7 @@
 //! (the local -y). With it, sigma = 0.5 pi moves the robot towards gait x < 0, the
 //! paper's statement for Fig. 9 (see docs/kinematics.md).
 
-use crate::formation::{Direction, Morphology};
+use crate::formation::{Direction, HingeKind, Morphology};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
 /// The six hinge angles of one JM, rad.
@@ -95,6 +95,38 @@ pub fn hinge_axes(
     ]
 }
 
+/// All six hinges of a JM, from CM A to CM B (roll T_1, yaw k1, pitch k1, pitch k2,
+/// yaw k2, roll T_2): each `(kind, u, p, angle)` with u the unit axis (as in
+/// [`hinge_axes`]), p a point on it (body frame, m) and its angle in `q`, rad. `from` is
+/// CM A's pose. What a viewer draws as the joints' axes.
+pub fn hinges(
+    m: &Morphology,
+    direction: Direction,
+    q: &JmAngles,
+    from: &Isometry3<f64>,
+) -> [(HingeKind, Vector3<f64>, Vector3<f64>, f64); 6] {
+    let (x, y, z) = (Vector3::x_axis(), Vector3::y_axis(), Vector3::z_axis());
+    let c = Isometry3::from_parts(Translation3::identity(), local_frame(direction));
+    let roll_1 = from * c * tr(0.5 * m.cm_size);
+    let yaw_1 = roll_1 * rot(&x, q.roll_1);
+    let pitch_1 = yaw_1 * rot(&z, -q.yaw_1);
+    let pitch_2 = pitch_1 * rot(&y, -q.pitch_1) * tr(m.jm_length);
+    let yaw_2 = pitch_2 * rot(&y, -q.pitch_2);
+    let roll_2 = yaw_2 * rot(&z, -q.yaw_2);
+    let at = |f: &Isometry3<f64>, kind, axis: Vector3<f64>, angle| {
+        (kind, f.rotation * axis, f.translation.vector, angle)
+    };
+    use HingeKind::{Pitch, Roll, Yaw};
+    [
+        at(&roll_1, Roll, Vector3::x(), q.roll_1),
+        at(&yaw_1, Yaw, -Vector3::z(), q.yaw_1),
+        at(&pitch_1, Pitch, -Vector3::y(), q.pitch_1),
+        at(&pitch_2, Pitch, -Vector3::y(), q.pitch_2),
+        at(&yaw_2, Yaw, -Vector3::z(), q.yaw_2),
+        at(&roll_2, Roll, Vector3::x(), q.roll_2),
+    ]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -128,5 +160,30 @@ mod tests {
         assert!(b.translation.vector.x > 0.0, "Y-chain: gait x = X_b");
         let (b, _) = transforms(&m, Direction::X, &q);
         assert!(b.translation.vector.y < 0.0, "X-chain: gait x = -Y_b");
+    }
+
+    #[test]
+    fn the_six_hinges_agree_with_the_free_hinges_and_span_the_link() {
+        let m = Morphology::default();
+        let q = JmAngles {
+            roll_1: 0.05,
+            yaw_1: 0.2,
+            pitch_1: -0.3,
+            pitch_2: 0.25,
+            yaw_2: -0.1,
+            roll_2: 0.02,
+        };
+        let from = Isometry3::translation(0.1, -0.2, 0.03);
+        let all = hinges(&m, Direction::X, &q, &from);
+        let free = hinge_axes(&m, Direction::X, &q, &from);
+        for (h, f) in [0, 1, 4, 5].iter().zip(&free) {
+            assert!((all[*h].1 - f.0).norm() < 1e-12 && (all[*h].2 - f.1).norm() < 1e-12);
+        }
+        // Pitch is orthogonal to yaw at each universal joint; the joints are one link
+        // apart; the angles are the ones given.
+        assert!(all[1].1.dot(&all[2].1).abs() < 1e-12);
+        assert!(all[3].1.dot(&all[4].1).abs() < 1e-12);
+        assert!(((all[3].2 - all[2].2).norm() - m.jm_length).abs() < 1e-12);
+        assert_eq!(all.map(|h| h.3), [0.05, 0.2, -0.3, 0.25, -0.1, 0.02]);
     }
 }

@@ -40,4 +40,4 @@ pub fn check_size(formation: &Formation) -> Result<(), SpecError> {
 }
 
 pub use closure::{MeshShape, ShapeSolver};
-pub use joint_module::{hinge_axes, local_frame, transforms, JmAngles};
+pub use joint_module::{hinge_axes, hinges, local_frame, transforms, JmAngles};

@@ -9,6 +9,7 @@
 pub mod rapier;
 pub mod shape;
 
+use crate::scene::Scene;
 use crate::simulation::{ContactStats, Diagnostics, SimError};
 use crate::terrain::Terrain;
 use wormesh_core::schedule::GaitSchedule;
@@ -49,6 +50,12 @@ pub trait Engine {
     /// of the centre of mass then of every CM (in the formation's order), m, and returns
     /// the heading of the body frame, rad.
     fn sample(&mut self, schedule: &dyn GaitSchedule, t: f64, points: &mut Vec<[f64; 2]>) -> f64;
+
+    /// The mesh in 3D at time `t` (the last step's end): fills `scene` and returns true,
+    /// or returns false when the engine cannot tell (the default).
+    fn scene(&mut self, _schedule: &dyn GaitSchedule, _t: f64, _scene: &mut Scene) -> bool {
+        false
+    }
 
     /// What the engine knows of its own accuracy (loop closure, joint tracking).
     fn diagnostics(&self) -> Diagnostics {

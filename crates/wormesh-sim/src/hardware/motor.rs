@@ -53,6 +53,8 @@ pub struct DcMotor {
     pub angle: f64,
     /// Shaft rate, rad/s.
     pub rate: f64,
+    /// Winding current of the last step's command at the step's start, A.
+    pub current: f64,
 }
 
 impl DcMotor {
@@ -62,11 +64,17 @@ impl DcMotor {
             params,
             angle: 0.0,
             rate: 0.0,
+            current: 0.0,
         }
     }
 
     /// Motor torque for a command at the present rate, N m.
     pub fn torque(&self, c: Command) -> f64 {
+        self.params.kt * self.current_for(c)
+    }
+
+    /// Winding current for a command at the present rate, A (zero when coasting).
+    pub fn current_for(&self, c: Command) -> f64 {
         let p = &self.params;
         let d = c.pwm as f64 / p.pwm_top.max(1) as f64;
         let v = match c.mode {
@@ -76,7 +84,7 @@ impl DcMotor {
             Mode::Brake => 0.0,
             Mode::Coast => return 0.0,
         };
-        p.kt * (v - p.kt * self.rate) / p.resistance
+        (v - p.kt * self.rate) / p.resistance
     }
 
     /// Advances by `dt` s under command `c` and a joint-side load torque `load` N m
@@ -84,7 +92,8 @@ impl DcMotor {
     pub fn step(&mut self, c: Command, load: f64, dt: f64) {
         let p = &self.params;
         let inertia = p.rotor_inertia + p.load_inertia / (p.gear * p.gear);
-        let drive = self.torque(c) - load / p.gear - p.viscous * self.rate;
+        self.current = self.current_for(c);
+        let drive = p.kt * self.current - load / p.gear - p.viscous * self.rate;
         let mut rate = self.rate + drive / inertia * dt;
         // Coulomb friction: opposes the motion, and holds a slow shaft still.
         let f = p.coulomb / inertia * dt;

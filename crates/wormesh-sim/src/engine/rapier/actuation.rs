@@ -10,7 +10,7 @@
 //! through the differential, is the motors' load (virtual work). Inactive JMs keep the
 //! servo model (pitch held, yaw held softly: docs/model.md, "1. The robot").
 
-use crate::hardware::{BusConfig, MeshBus, MotorParams};
+use crate::hardware::{BusConfig, DcMotor, MeshBus, MotorParams};
 use crate::simulation::SimError;
 use wormesh_core::formation::HingeKind;
 use wormesh_core::gait::{MotorWave, GEAR_RATIO};
@@ -202,6 +202,14 @@ impl Firmware {
             }
             self.bus.step();
         }
+    }
+
+    /// The motors of every JM a node drives: (JM index, its two motors).
+    pub fn motors(&self) -> impl Iterator<Item = (usize, &[DcMotor; 2])> + '_ {
+        self.slots
+            .iter()
+            .enumerate()
+            .filter_map(|(k, s)| s.map(|(n, s)| (k, &self.bus.motors[n][s])))
     }
 
     /// The bus (nodes, motors).

@@ -19,6 +19,9 @@ use wormesh_core::Formation;
 /// A weld closing a JM at its middle: the anchor points in each half's frame.
 #[derive(Debug, Clone)]
 pub(super) struct Weld {
+    /// The JM it closes.
+    pub jm: usize,
+    /// Its halves: at CM A's end (the JM's `from`), then at CM B's.
     pub bodies: [RigidBodyHandle; 2],
     pub anchors: [Vector; 2],
 }
@@ -181,6 +184,7 @@ pub(super) fn build(
             .impulse_joints
             .insert(halves[0].0, halves[1].0, weld, true);
         welds.push(Weld {
+            jm: jm_index,
             bodies: [halves[0].0, halves[1].0],
             anchors: [halves[0].1, halves[1].1],
         });

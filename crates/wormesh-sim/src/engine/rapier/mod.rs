@@ -14,11 +14,13 @@
 mod actuation;
 mod hinge;
 mod mesh;
+mod scene;
 
 pub use actuation::Drive;
 
 use crate::engine::Engine;
 use crate::hardware::{BusConfig, MotorParams};
+use crate::scene::Scene;
 use crate::simulation::{ContactStats, Diagnostics, JointStats, SimError};
 use crate::terrain::Terrain;
 use actuation::{Firmware, HingeState};
@@ -459,6 +461,11 @@ impl Engine for Rapier<'_> {
             dot += r0[0] * r[0] + r0[1] * r[1];
         }
         cross.atan2(dot)
+    }
+
+    fn scene(&mut self, _: &dyn GaitSchedule, t: f64, scene: &mut Scene) -> bool {
+        self.fill_scene(t, scene);
+        true
     }
 
     fn diagnostics(&self) -> Diagnostics {

@@ -53,6 +53,12 @@ pub struct BodySample {
     pub inertia_rate: Matrix3<f64>,
     /// Time derivative of `internal_momentum`, kg m^2/s^2.
     pub internal_momentum_rate: Vector3<f64>,
+    /// Every CM's pose ([`Part::Modules`], [`Part::All`]).
+    pub cm_poses: Vec<Isometry3<f64>>,
+    /// Every JM link's pose (its midpoint).
+    pub jm_poses: Vec<Isometry3<f64>>,
+    /// Every JM's hinge angles, rad.
+    pub jm_angles: Vec<JmAngles>,
 }
 
 /// The contact points of a formation and their owners (CM bottom corners, JM box ends).
@@ -64,6 +70,8 @@ pub struct Layout {
     pub elements: Vec<Element>,
     /// Number of CMs.
     pub n_cms: usize,
+    /// Number of JMs.
+    pub n_jms: usize,
 }
 
 impl Layout {
@@ -80,6 +88,7 @@ impl Layout {
             elements: owners.iter().map(|o| o.element()).collect(),
             owners,
             n_cms: formation.cells().len(),
+            n_jms: formation.jms().len(),
         }
     }
 
@@ -88,9 +97,48 @@ impl Layout {
         self.owners.len()
     }
 
-    /// Scalar rows of a sample: points (3 each), CMs (3 each), inertia (6), momentum (3).
+    /// Scalar rows of a sample: points (3 each), CMs (3 each), inertia (6), momentum (3),
+    /// then the modules' poses (12 each: position, rotation matrix by columns) and the
+    /// JMs' hinge angles (6 each).
     fn rows(&self) -> usize {
+        self.module_rows() + 12 * (self.n_cms + self.n_jms) + 6 * self.n_jms
+    }
+
+    /// The first row of the modules' poses.
+    fn module_rows(&self) -> usize {
         3 * self.points() + 3 * self.n_cms + 9
+    }
+
+    /// Reads the modules' poses and hinge angles out of rows starting at row `o`; a
+    /// rotation is the nearest one to its interpolated matrix.
+    fn unpack_modules(&self, value: &DVector<f64>, o: usize, out: &mut BodySample) {
+        let pose = |i: usize| {
+            let r = o + 12 * i;
+            let m = Matrix3::from_iterator((3..12).map(|k| value[r + k]));
+            let rot = nalgebra::Rotation3::from_matrix_eps(&m, 1e-12, 20, Default::default());
+            Isometry3::from_parts(
+                nalgebra::Translation3::new(value[r], value[r + 1], value[r + 2]),
+                nalgebra::UnitQuaternion::from_rotation_matrix(&rot),
+            )
+        };
+        out.cm_poses.clear();
+        out.cm_poses.extend((0..self.n_cms).map(pose));
+        out.jm_poses.clear();
+        out.jm_poses
+            .extend((self.n_cms..self.n_cms + self.n_jms).map(pose));
+        let a = o + 12 * (self.n_cms + self.n_jms);
+        out.jm_angles.clear();
+        out.jm_angles.extend((0..self.n_jms).map(|k| {
+            let v = |i: usize| value[a + 6 * k + i];
+            JmAngles {
+                roll_1: v(0),
+                yaw_1: v(1),
+                pitch_1: v(2),
+                pitch_2: v(3),
+                yaw_2: v(4),
+                roll_2: v(5),
+            }
+        }));
     }
 
     /// Reads the contact points and their rates out of sampled rows (from row 0).
@@ -153,6 +201,7 @@ impl Layout {
         self.unpack_points(value, rate, out);
         self.unpack_cms(value, o, out);
         self.unpack_inertia(value, rate, o + 3 * self.n_cms, out);
+        self.unpack_modules(value, self.module_rows(), out);
     }
 }
 
@@ -263,6 +312,13 @@ fn columns(
             );
         }
         column.extend([hint.x, hint.y, hint.z]);
+        for pose in s.cms.iter().chain(&s.jms) {
+            column.extend(pose.translation.vector.iter());
+            column.extend(pose.rotation.to_rotation_matrix().matrix().iter());
+        }
+        for a in &s.angles {
+            column.extend([a.roll_1, a.yaw_1, a.pitch_1, a.pitch_2, a.yaw_2, a.roll_2]);
+        }
         data.set_column(k, &DVector::from_vec(column));
     }
     data
@@ -427,6 +483,14 @@ impl BodyModel {
             .unpack_inertia(&(block * &basis), &(block * &dbasis), 0, out);
     }
 
+    /// Evaluates the modules' poses and hinge angles at phase `theta` rad into `out`.
+    pub fn eval_modules_at_phase(&self, theta: f64, out: &mut BodySample) {
+        let (basis, _) = self.basis(theta);
+        let o = self.layout.module_rows();
+        let value = self.coefficients.rows(o, self.layout.rows() - o) * &basis;
+        self.layout.unpack_modules(&value, 0, out);
+    }
+
     /// Evaluates everything (points, CMs, inertia, momentum, rates) at phase `theta`.
     pub fn eval_at_phase(&self, theta: f64, out: &mut BodySample) {
         let (basis, dbasis) = self.basis(theta);
@@ -552,6 +616,8 @@ pub enum Part {
     Cms,
     /// Contact points, inertia and internal momentum, with rates.
     Dynamics,
+    /// The modules' poses and hinge angles (what a viewer draws).
+    Modules,
     /// Everything.
     All,
 }
@@ -586,6 +652,11 @@ impl<'a> BodyModels<'a> {
     /// Total mass, kg.
     pub fn mass(&self) -> f64 {
         self.formation.mass()
+    }
+
+    /// The formation modelled.
+    pub fn formation(&self) -> &'a Formation {
+        self.formation
     }
 
     /// CM edge length, m.
@@ -664,6 +735,7 @@ impl<'a> BodyModels<'a> {
                         model.eval_points_at_phase(phase, out);
                         model.eval_inertia_at_phase(phase, out);
                     }
+                    Part::Modules => model.eval_modules_at_phase(phase, out),
                     Part::All => model.eval_at_phase(phase, out),
                 }
             }

@@ -13,6 +13,7 @@
 use super::{BodySample, Part, ShapeBody, ShapeConfig};
 use crate::contact::stance::orientation;
 use crate::engine::{Engine, RUNAWAY_SPEED, RUNAWAY_SPIN};
+use crate::scene::Scene;
 use crate::simulation::{ContactStats, Diagnostics, SimError};
 use crate::terrain::Terrain;
 use nalgebra::{Matrix3, Matrix6, Rotation3, UnitQuaternion, Vector3, Vector6};
@@ -82,6 +83,12 @@ impl Engine for Inertial<'_> {
     fn sample(&mut self, schedule: &dyn GaitSchedule, t: f64, points: &mut Vec<[f64; 2]>) -> f64 {
         let pose = self.pose();
         self.body.place_cms(schedule, pose, t, points)
+    }
+
+    fn scene(&mut self, schedule: &dyn GaitSchedule, t: f64, scene: &mut Scene) -> bool {
+        let (pose, rot) = self.pose();
+        self.body.scene(schedule, (pose, rot, self.c.z), t, scene);
+        true
     }
 
     fn diagnostics(&self) -> Diagnostics {

@@ -6,6 +6,7 @@
 pub mod body_model;
 mod inertial;
 mod quasi_static;
+mod scene;
 
 pub use body_model::{BodyModel, BodyModels, BodySample, Part};
 pub use inertial::Inertial;

@@ -7,6 +7,7 @@ use super::{Part, QuasiStaticConfig, ShapeBody};
 use crate::contact::dissipation::{drift_velocities, min_dissipation, FrictionContact};
 use crate::contact::stance::{orientation, stand_with_rates, ContactBody};
 use crate::engine::Engine;
+use crate::scene::Scene;
 use crate::simulation::{ContactStats, Diagnostics, SimError};
 use crate::terrain::Terrain;
 use nalgebra::{Rotation3, Vector2, Vector3};
@@ -87,6 +88,13 @@ impl Engine for QuasiStatic<'_> {
     fn sample(&mut self, schedule: &dyn GaitSchedule, t: f64, points: &mut Vec<[f64; 2]>) -> f64 {
         let pose = self.pose();
         self.body.place_cms(schedule, pose, t, points)
+    }
+
+    fn scene(&mut self, schedule: &dyn GaitSchedule, t: f64, scene: &mut Scene) -> bool {
+        let (pose, rot) = self.pose();
+        self.body
+            .scene(schedule, (pose, rot, self.stance.0), t, scene);
+        true
     }
 
     fn diagnostics(&self) -> Diagnostics {

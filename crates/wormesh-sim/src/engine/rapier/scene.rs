@@ -1,0 +1,150 @@
+//! The joint-level engine's [`Scene`]: its bodies (CMs, the two halves of every JM), the
+//! ball joints' hinge axes, the ground contacts' normal forces and the firmware's motors.
+
+use super::Rapier;
+use crate::scene::{
+    jm_half_extents, Module, Scene, SceneBox, SceneContact, SceneHinge, SceneMotor,
+};
+use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
+use rapier3d_f64::prelude::*;
+use wormesh_core::formation::HingeKind;
+
+fn v3(v: Vector) -> Vector3<f64> {
+    Vector3::new(v.x, v.y, v.z)
+}
+
+/// A body's pose as an nalgebra isometry.
+fn pose(body: &RigidBody) -> Isometry3<f64> {
+    let r = body.rotation();
+    let m = Matrix3::from_columns(&[v3(*r * Vector::X), v3(*r * Vector::Y), v3(*r * Vector::Z)]);
+    let rot = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix(&m));
+    Isometry3::from_parts(Translation3::from(v3(body.translation())), rot)
+}
+
+impl Rapier<'_> {
+    /// Fills `out` with the bodies, hinges, contacts and motors now (time `t` s).
+    pub(super) fn fill_scene(&self, t: f64, out: &mut Scene) {
+        out.clear(t);
+        out.com = v3(self.centre_of_mass());
+        let m = &self.formation.morphology;
+        let h = 0.5 * m.cm_size;
+        for (c, &b) in self.mesh.cms.iter().enumerate() {
+            out.boxes.push(SceneBox {
+                module: Module::Cm(c),
+                pose: pose(&self.world.bodies[b]),
+                half: Vector3::new(h, h, h),
+            });
+        }
+        let half = |k: usize| {
+            jm_half_extents(
+                self.formation.jms()[k].direction,
+                0.25 * m.jm_length,
+                0.5 * m.jm_height,
+            )
+        };
+        for w in &self.mesh.welds {
+            for (end, &b) in w.bodies.iter().enumerate() {
+                out.boxes.push(SceneBox {
+                    module: Module::JmHalf(w.jm, end),
+                    pose: pose(&self.world.bodies[b]),
+                    half: half(w.jm),
+                });
+            }
+        }
+        self.scene_hinges(out);
+        self.scene_contacts(out);
+        if let Some(fw) = &self.firmware {
+            for (jm, motors) in fw.motors() {
+                for (i, motor) in motors.iter().enumerate() {
+                    out.motors.push(SceneMotor {
+                        jm,
+                        motor: i,
+                        angle: motor.angle,
+                        current: motor.current,
+                    });
+                }
+            }
+        }
+    }
+
+    /// Each ball joint's three hinges at the CM's face: roll fixed in the CM, pitch in
+    /// the JM half, yaw orthogonal to both (the middle axis of a gimbal).
+    fn scene_hinges(&self, out: &mut Scene) {
+        let jms = self.formation.jms();
+        let face = 0.5 * self.formation.morphology.cm_size;
+        for hinge in &self.mesh.hinges {
+            let Some((mb, link)) = self.world.multibody_joints.get(hinge.handle) else {
+                continue;
+            };
+            let (Some(root), Some(l)) = (mb.link(0), mb.link(link)) else {
+                continue;
+            };
+            let (Some(cm), Some(end_body)) = (
+                self.world.bodies.get(root.rigid_body_handle()),
+                self.world.bodies.get(l.rigid_body_handle()),
+            ) else {
+                continue;
+            };
+            let jm = &jms[hinge.jm];
+            let end = usize::from(self.mesh.cms.get(jm.to) == Some(&root.rigid_body_handle()));
+            let (cm_pose, end_pose) = (pose(cm), pose(end_body));
+            let sign = if end == 1 { -1.0 } else { 1.0 };
+            let d = Vector3::from(jm.direction.unit()) * sign;
+            let point = cm_pose * nalgebra::Point3::from(d * face);
+            let [roll, yaw, pitch] = hinge.axes.map(v3);
+            let roll = cm_pose.rotation * roll;
+            let pitch = end_pose.rotation * pitch;
+            let axis = match hinge.kind {
+                HingeKind::Roll => roll,
+                HingeKind::Pitch => pitch,
+                HingeKind::Yaw => {
+                    let a = roll.cross(&pitch);
+                    let a = a.try_normalize(1e-12).unwrap_or(cm_pose.rotation * yaw);
+                    if a.dot(&(cm_pose.rotation * yaw)) < 0.0 {
+                        -a
+                    } else {
+                        a
+                    }
+                }
+            };
+            let angle = hinge.state(&self.world).map_or(0.0, |s| s.0);
+            out.hinges.push(SceneHinge {
+                jm: hinge.jm,
+                kind: hinge.kind,
+                end,
+                point: point.coords,
+                axis,
+                angle,
+            });
+        }
+    }
+
+    /// The loaded ground contacts and their normal forces (the solver's impulses over
+    /// the step).
+    fn scene_contacts(&self, out: &mut Scene) {
+        let dt = self.world.integration_parameters.dt;
+        for pair in self.world.narrow_phase.contact_pairs_with(self.mesh.ground) {
+            let PairContacts::Rigid(rc) = &pair.contacts else {
+                continue;
+            };
+            let robot_is_1 = pair.collider1 != self.mesh.ground;
+            let robot = if robot_is_1 {
+                pair.collider1
+            } else {
+                pair.collider2
+            };
+            let Some(collider) = self.world.colliders.get(robot) else {
+                continue;
+            };
+            for manifold in rc.solver_manifolds() {
+                for p in manifold.points.iter().filter(|p| p.data.impulse > 0.0) {
+                    let local = if robot_is_1 { p.local_p1 } else { p.local_p2 };
+                    out.contacts.push(SceneContact {
+                        point: v3(collider.position() * local),
+                        force: Vector3::z() * (p.data.impulse / dt),
+                    });
+                }
+            }
+        }
+    }
+}
