@@ -154,3 +154,90 @@ impl MergeArgs {
         }
     }
 }
+
+/// The replay of a run (docs/replay.md): a rerun recording and an animated GIF.
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct ReplayArgs {
+    /// Write a recording for the rerun viewer (`rerun FILE.rrd`; needs the `rerun` cargo
+    /// feature).
+    #[arg(long, value_name = "FILE.rrd")]
+    pub rerun: Option<PathBuf>,
+    /// Write an animated GIF of the mesh in 3D.
+    #[arg(long, value_name = "FILE.gif")]
+    pub gif: Option<PathBuf>,
+    /// Cycles the GIF shows from the start [default: the whole run].
+    #[arg(long, requires = "gif")]
+    pub gif_cycles: Option<f64>,
+    /// GIF frames per wave cycle (2-120).
+    #[arg(long, default_value_t = 20, requires = "gif")]
+    pub gif_frames: usize,
+    /// GIF width, px (120-1920; the height is 3/4 of it).
+    #[arg(long, default_value_t = 480, requires = "gif")]
+    pub gif_size: u32,
+    /// The GIF's camera: AZIMUTH,ELEVATION in degrees (from +X counter-clockwise; above the
+    /// ground).
+    #[arg(
+        long,
+        value_name = "AZ,EL",
+        default_value = "-135,35",
+        requires = "gif"
+    )]
+    pub gif_view: String,
+}
+
+impl ReplayArgs {
+    /// The replay's settings (checked by the job before it runs).
+    pub fn options(&self) -> Result<wormesh_export::replay::ReplayOptions> {
+        use wormesh_export::replay::{GifOptions, ReplayOptions, View};
+        let gif = match &self.gif {
+            None => None,
+            Some(path) => {
+                let parts: Vec<f64> = self
+                    .gif_view
+                    .split(',')
+                    .map(|s| s.trim().parse::<f64>())
+                    .collect::<Result<_, _>>()
+                    .unwrap_or_default();
+                let [az, el] = parts[..] else {
+                    bail!(
+                        "`--gif-view` = {} is not understood: allowed AZIMUTH,ELEVATION in degrees (e.g. -135,35)",
+                        self.gif_view
+                    );
+                };
+                Some(GifOptions {
+                    path: path.clone(),
+                    cycles: self.gif_cycles,
+                    frames_per_cycle: self.gif_frames,
+                    width: self.gif_size,
+                    view: View {
+                        azimuth: az.to_radians(),
+                        elevation: el.to_radians(),
+                    },
+                })
+            }
+        };
+        Ok(ReplayOptions {
+            rerun: self.rerun.clone(),
+            gif,
+        })
+    }
+}
+
+/// Prints what a replay wrote.
+pub fn say_replay(written: &wormesh_export::replay::ReplayWritten) -> Result<()> {
+    if let Some((path, frames)) = &written.rerun {
+        crate::say::say!(
+            "  rerun recording: {} ({frames} frames; open with `rerun {}`)",
+            path.display(),
+            path.display()
+        );
+    }
+    if let Some((path, frames, bytes)) = &written.gif {
+        crate::say::say!(
+            "  animation: {} ({frames} frames, {:.0} kB)",
+            path.display(),
+            *bytes as f64 / 1e3
+        );
+    }
+    Ok(())
+}

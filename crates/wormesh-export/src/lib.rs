@@ -19,6 +19,7 @@
 
 pub mod mjcf;
 pub mod plot;
+pub mod replay;
 pub mod summary;
 pub mod table;
 pub mod trajectory;

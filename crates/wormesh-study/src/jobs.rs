@@ -13,6 +13,7 @@ use wormesh_core::gait::JointTargets;
 use wormesh_core::kinematics::{predict as kinematic_prediction, Prediction, SideVelocityModel};
 use wormesh_core::shape::ShapeSolver;
 use wormesh_core::{Formation, Gait};
+use wormesh_export::replay::{ReplayOptions, ReplayWritten};
 use wormesh_export::summary::{
     engine_settings, write_json, Inputs, Motion, PredictionSummary, Provenance, ShapeSummary,
     SimulationSummary,
@@ -44,6 +45,8 @@ pub struct Simulate {
     pub out: PathBuf,
     /// Replace a folder that holds another run's results.
     pub force: bool,
+    /// A rerun recording and an animation of the run (docs/replay.md).
+    pub replay: ReplayOptions,
     /// What asked for it.
     pub provenance: Provenance,
 }
@@ -91,6 +94,8 @@ pub struct Simulated {
     pub summary_json: PathBuf,
     /// The plot (PNG; an SVG beside it).
     pub plot: PathBuf,
+    /// The replay's files.
+    pub replay: ReplayWritten,
 }
 
 /// Steps between flushes of the trajectory file and progress reports.
@@ -118,6 +123,7 @@ pub fn simulate(
         Some(k) => k,
         None => usize::from(job.cycles >= 2.0),
     };
+    crate::replay::check(&job.replay, job.cycles)?;
     let run = RunConfig {
         cycles: job.cycles,
         dt: job.dt,
@@ -192,20 +198,56 @@ fn run_simulation(
     let mut csv = TrajectoryWriter::create(&csv_path, &sim.trajectory.bodies)?;
     folder.wrote(&csv_path)?;
     csv.write_new(&sim.trajectory)?;
+    let source = Source::Engine(job.engine.clone());
+    let mut recorder = crate::replay::recorder(
+        &job.replay,
+        formation,
+        Some(&job.terrain),
+        gait,
+        format!("{} on {}, {}", gait.name, formation.name, source.label()),
+        &serde_json::json!({
+            "engine": source.name(),
+            "terrain": job.terrain.name(),
+            "cycles": job.cycles,
+            "dt_s": sim.dt(),
+            "command": job.provenance.command,
+            "wormesh": job.provenance.wormesh,
+        }),
+    )?;
+    let mut scene = wormesh_sim::Scene::default();
+    crate::replay::capture(&mut sim, &mut recorder, &mut scene)?;
     progress.start("simulating", sim.total_steps() as u64);
     let mut written = Ok(());
     let mut reported = 0;
-    let stepped = sim.run(|sim| {
+    let stepped = loop {
+        if sim.done() {
+            break Ok(());
+        }
+        if let Err(e) = sim.step() {
+            break Err(e);
+        }
+        crate::replay::capture(&mut sim, &mut recorder, &mut scene)?;
         let n = sim.steps_done();
         if n % REPORT_EVERY == 0 || sim.done() {
             written = csv.write_new(&sim.trajectory).and_then(|_| csv.flush());
             progress.advance((n - reported) as u64);
             reported = n;
         }
-        written.is_ok() && !cancel.is_cancelled()
-    });
+        if written.is_err() || cancel.is_cancelled() {
+            break Ok(());
+        }
+    };
     progress.finish();
     written?;
+    let replay = crate::replay::finish(recorder)?;
+    for file in replay
+        .rerun
+        .iter()
+        .map(|r| &r.0)
+        .chain(replay.gif.iter().map(|g| &g.0))
+    {
+        folder.wrote(file)?;
+    }
     csv.write_new(&sim.trajectory)?;
     csv.flush()?;
     if let Err(e) = stepped {
@@ -230,7 +272,6 @@ fn run_simulation(
     let diagnostics = sim.diagnostics();
     let joints = diagnostics.joints.as_ref();
     let [first, last] = summary.chain_end_travel(formation, gait.active);
-    let source = Source::Engine(job.engine.clone());
     let shown = corner_bodies(formation);
     let names: Vec<&str> = shown.iter().map(String::as_str).collect();
     let title = format!(
@@ -300,6 +341,7 @@ fn run_simulation(
         shown,
         summary_json,
         plot: stem.with_extension("png"),
+        replay,
     })
 }
 
@@ -373,7 +415,8 @@ pub fn predict(
 }
 
 /// The closed mesh shape of `gait` at `samples` instants of one cycle: `shape.csv` (every
-/// CM's pose, mm and degrees) in `out`, and its summary; `progress` counts the instants.
+/// CM's pose, mm and degrees) in `out`, and its summary; `progress` counts the instants;
+/// `replay` records the shapes standing at the origin (one cycle).
 pub fn shape(
     formation: &Formation,
     gait: &Gait,
@@ -381,11 +424,13 @@ pub fn shape(
     (out, force): (&Path, bool),
     provenance: Provenance,
     progress: &dyn Progress,
-) -> Result<ShapeSummary, StudyError> {
+    replay: &ReplayOptions,
+) -> Result<(ShapeSummary, ReplayWritten), StudyError> {
     if !(1..=100_000).contains(&samples) {
         return Err(StudyError::out_of_range("--samples", samples, "1..=100000"));
     }
     wormesh_core::shape::check_size(formation)?;
+    crate::replay::check(replay, 1.0)?;
     let mut folder = RunFolder::claim(
         out,
         "shape",
@@ -400,6 +445,15 @@ pub fn shape(
         Rerun::Replace,
         force,
     )?;
+    let mut recorder = crate::replay::recorder(
+        replay,
+        formation,
+        None,
+        gait,
+        format!("{} on {}: the closed mesh shape", gait.name, formation.name),
+        &serde_json::json!({"samples": samples, "command": provenance.command}),
+    )?;
+    let mut scene = wormesh_sim::Scene::default();
     let mut solver = ShapeSolver::new(formation, gait);
     let mut text = String::from("t_s,residual_mm,residual_deg,energy_mJ");
     for c in formation.cells() {
@@ -414,6 +468,10 @@ pub fn shape(
     for k in 0..samples {
         let t = gait.period() * k as f64 / samples as f64;
         let s = solver.solve(t);
+        if let Some(r) = recorder.as_mut().filter(|r| r.wants(t)) {
+            crate::replay::shape_scene(formation, &s, &mut scene);
+            r.record(&scene)?;
+        }
         progress.advance(1);
         res_m = res_m.max(s.residual_m);
         res_rad = res_rad.max(s.residual_rad);
@@ -446,8 +504,17 @@ pub fn shape(
     let path = out.join("shape.csv");
     write_file(&path, &text)?;
     folder.wrote(&path)?;
+    let written = crate::replay::finish(recorder)?;
+    for file in written
+        .rerun
+        .iter()
+        .map(|r| &r.0)
+        .chain(written.gif.iter().map(|g| &g.0))
+    {
+        folder.wrote(file)?;
+    }
     folder.end(Status::Finished, None)?;
-    Ok(ShapeSummary {
+    let summary = ShapeSummary {
         gait: gait.name.clone(),
         formation: formation.name.clone(),
         closure_equations: solver.equations(),
@@ -462,7 +529,8 @@ pub fn shape(
         samples,
         shape_csv: path.display().to_string(),
         provenance,
-    })
+    };
+    Ok((summary, written))
 }
 
 /// The joint targets (Eq. 1, every joint of Table 1) and motor targets (phi_1, phi_2 of

@@ -21,6 +21,7 @@ pub mod open_loop;
 pub mod optimise;
 pub mod outputs;
 pub mod progress;
+pub mod replay;
 pub mod reproduce;
 pub mod shard;
 pub mod source;

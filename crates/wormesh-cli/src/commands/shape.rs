@@ -1,6 +1,6 @@
 //! `wormesh shape`: the mesh shape of a gait over one cycle, loops closed.
 
-use crate::args::{stem, GaitArgs};
+use crate::args::{say_replay, stem, GaitArgs, ReplayArgs};
 use crate::progress::Bar;
 use crate::say::say;
 use anyhow::Result;
@@ -26,6 +26,8 @@ pub struct Args {
     /// Print one JSON object instead of the text summary.
     #[arg(long)]
     pub json: bool,
+    #[command(flatten)]
+    pub replay: ReplayArgs,
 }
 
 /// Runs `wormesh shape`.
@@ -35,13 +37,14 @@ pub fn run(args: &Args) -> Result<()> {
         let formation = args.gait.formation.as_deref().map(stem).unwrap_or("");
         jobs::default_folder("shape", &[&gait.name, formation])
     });
-    let s = jobs::shape(
+    let (s, written) = jobs::shape(
         &formation,
         &gait,
         args.samples,
         (&out, args.force),
         Provenance::of_this_process(),
         &Bar::new(args.json),
+        &args.replay.options()?,
     )?;
     if args.json {
         say!("{}", serde_json::to_string(&s)?);
@@ -78,5 +81,6 @@ pub fn run(args: &Args) -> Result<()> {
         );
     }
     say!("  wrote {}", s.shape_csv);
+    say_replay(&written)?;
     Ok(())
 }

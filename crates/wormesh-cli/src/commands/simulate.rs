@@ -2,7 +2,7 @@
 //! joint-level rapier engine).
 
 use crate::args::stem;
-use crate::args::{EngineArgs, GaitArgs};
+use crate::args::{say_replay, EngineArgs, GaitArgs, ReplayArgs};
 use crate::progress::{cancel, Bar};
 use crate::say::say;
 use anyhow::Result;
@@ -42,6 +42,8 @@ pub struct Args {
     /// Print one JSON object instead of the text summary.
     #[arg(long)]
     pub json: bool,
+    #[command(flatten)]
+    pub replay: ReplayArgs,
 }
 
 /// Runs `wormesh simulate`.
@@ -71,6 +73,7 @@ pub fn run(args: &Args) -> Result<()> {
         dt: args.dt,
         out,
         force: args.force,
+        replay: args.replay.options()?,
         provenance: Provenance::of_this_process(),
     };
     let done = simulate(&job, &Bar::new(args.json), &cancel())?;
@@ -148,6 +151,7 @@ pub fn run(args: &Args) -> Result<()> {
             done.summary_json.display(),
             done.plot.display()
         );
+        say_replay(&done.replay)?;
     }
     if s.interrupted {
         return Err(StudyError::Interrupted(format!(
