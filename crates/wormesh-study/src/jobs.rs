@@ -228,7 +228,7 @@ fn run_simulation(
         }
         crate::replay::capture(&mut sim, &mut recorder, &mut scene)?;
         let n = sim.steps_done();
-        if n % REPORT_EVERY == 0 || sim.done() {
+        if n.is_multiple_of(REPORT_EVERY) || sim.done() {
             written = csv.write_new(&sim.trajectory).and_then(|_| csv.flush());
             progress.advance((n - reported) as u64);
             reported = n;

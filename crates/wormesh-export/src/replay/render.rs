@@ -139,6 +139,9 @@ const FACES: [([usize; 4], [f64; 3]); 6] = [
     ([4, 5, 7, 6], [0.0, 0.0, 1.0]),
 ];
 
+/// A face to paint: its depth along the view, its corners on screen, its colour.
+type Face = (f64, [(i32, i32); 4], [u8; 3]);
+
 /// What one frame shows besides the scene.
 pub(super) struct Overlay<'a> {
     pub title: &'a str,
@@ -181,7 +184,7 @@ pub(super) fn draw(
                 .map_err(e)?;
         }
         // Painter's algorithm: the faces that face the camera, farthest first.
-        let mut faces: Vec<(f64, [(i32, i32); 4], [u8; 3])> = Vec::new();
+        let mut faces: Vec<Face> = Vec::new();
         for b in &scene.boxes {
             let corners = b.corners().map(|c| to_view(&c));
             let base = match b.module {

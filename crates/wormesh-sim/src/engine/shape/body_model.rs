@@ -785,6 +785,32 @@ mod tests {
     }
 
     #[test]
+    fn the_modules_poses_and_hinge_angles_are_the_solved_shapes() {
+        // At a sampled instant the series gives back the solver's shape (the rotations
+        // re-orthonormalised), so a viewer draws what the engine moved.
+        let f = Formation::imc();
+        let g = Gait::preset("table3", &f).unwrap();
+        let model = BodyModel::build(&f, &g, 64, 20);
+        let t = 5.0 * g.period() / 64.0;
+        let shape = ShapeSolver::new(&f, &g).solve(t);
+        let mut out = BodySample::default();
+        model.eval_modules_at_phase(g.w * t, &mut out);
+        assert_eq!((out.cm_poses.len(), out.jm_poses.len()), (9, 12));
+        for (a, b) in out
+            .cm_poses
+            .iter()
+            .chain(&out.jm_poses)
+            .zip(shape.cms.iter().chain(&shape.jms))
+        {
+            assert!((a.translation.vector - b.translation.vector).norm() < 1e-6);
+            assert!(a.rotation.angle_to(&b.rotation) < 1e-5);
+        }
+        for (a, b) in out.jm_angles.iter().zip(&shape.angles) {
+            assert!((a.pitch_1 - b.pitch_1).abs() < 1e-6 && (a.roll_2 - b.roll_2).abs() < 1e-6);
+        }
+    }
+
+    #[test]
     fn a_gait_change_is_continuous_with_the_gaits_on_either_side() {
         // fig9a to its X-chain twin through the flat pose: the window's model meets the
         // periodic models at both ends, and its rates are its derivative.
