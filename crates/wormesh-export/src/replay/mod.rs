@@ -422,10 +422,11 @@ impl<'a> Recorder<'a> {
     }
 
     /// Writes what was asked for.
-    pub fn finish(self) -> Result<ReplayWritten, ExportError> {
+    #[cfg_attr(not(feature = "rerun"), allow(unused_mut))]
+    pub fn finish(mut self) -> Result<ReplayWritten, ExportError> {
         let mut written = ReplayWritten::default();
         #[cfg(feature = "rerun")]
-        if let Some(w) = self.rrd {
+        if let Some(w) = self.rrd.take() {
             let path = w.finish(self.formation, &self.com, &self.info)?;
             written.rerun = Some((path, self.rrd_frames));
         }
