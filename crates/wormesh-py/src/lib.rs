@@ -380,6 +380,7 @@ fn simulate<'py>(
             out: out.map(Into::into),
             force,
             all_cms: false,
+            replay: Default::default(),
             provenance: Provenance::new(command),
         })
     };
@@ -463,7 +464,7 @@ fn shape<'py>(
 ) -> PyResult<(String, Bound<'py, PyDict>)> {
     let f = formation_of(formation.as_ref()).map_err(|e| py_err(py, e))?;
     let g = gait_of(&gait, &sets, &f).map_err(|e| py_err(py, e))?;
-    let (summary, shapes) = run_cancellable(py, |_| {
+    let (summary, shapes, _) = run_cancellable(py, |_| {
         jobs::shape(
             &f,
             &g,
@@ -471,6 +472,7 @@ fn shape<'py>(
             (out.as_deref().map(Path::new), force),
             Provenance::new(command),
             &Silent,
+            &Default::default(),
         )
     })?;
     let arrays = PyDict::new(py);

@@ -16,13 +16,21 @@ fn bench(c: &mut Criterion) {
         terrain: TerrainSpec::default().build().expect("flat ground"),
     };
     let settings = CycleSettings {
-        max_cycles: 20_000,
+        max_cycles: 5_000,
         ..CycleSettings::default()
     };
     let mut run = CycleRun::new(world(), gait.clone(), &settings).expect("a run");
     let mut group = c.benchmark_group("cycles");
+    // A steady gait settles on its limit cycle after two cycles and is then reused (the
+    // quasi-static mode's cycle reuse): a run of 5,000 cycles, started afresh when it is
+    // used up, times what an episode of a kept gait costs a step.
     group.bench_function("step_one_cycle_fig9a_shape_gait_kept", |b| {
-        b.iter(|| run.step(Some(&gait)).expect("a cycle"))
+        b.iter(|| {
+            if run.done() {
+                run = CycleRun::new(world(), gait.clone(), &settings).expect("a run");
+            }
+            run.step(Some(&gait)).expect("a cycle")
+        })
     });
     group.sample_size(10);
     group.bench_function("new_run_fig9a_shape_with_body_model", |b| {

@@ -14,6 +14,7 @@ use wormesh_core::kinematics::{predict as kinematic_prediction, Prediction, Side
 use wormesh_core::shape::ShapeSolver;
 use wormesh_core::trajectory::Trajectory;
 use wormesh_core::{Formation, Gait};
+use wormesh_export::replay::{ReplayOptions, ReplayWritten};
 use wormesh_export::summary::{
     engine_settings, write_json, Inputs, Motion, PredictionSummary, Provenance, ShapeSummary,
     SimulationSummary,
@@ -48,6 +49,8 @@ pub struct Simulate {
     pub force: bool,
     /// Draw every CM's path in the plot (else the corners and the centre).
     pub all_cms: bool,
+    /// A rerun recording and an animation of the run (docs/replay.md).
+    pub replay: ReplayOptions,
     /// What asked for it.
     pub provenance: Provenance,
 }
@@ -97,6 +100,8 @@ pub struct Simulated {
     pub plot: Option<PathBuf>,
     /// The ground-frame trajectory of the COM and every CM, SI.
     pub trajectory: Trajectory,
+    /// The replay's files.
+    pub replay: ReplayWritten,
 }
 
 /// Steps between flushes of the trajectory file and progress reports.
@@ -124,6 +129,7 @@ pub fn simulate(
         Some(k) => k,
         None => usize::from(job.cycles >= 2.0),
     };
+    crate::replay::check(&job.replay, job.cycles)?;
     let run = RunConfig {
         cycles: job.cycles,
         dt: job.dt,
@@ -215,22 +221,60 @@ fn run_simulation(
         }
         _ => None,
     };
+    let source = Source::Engine(job.engine.clone());
+    let mut recorder = crate::replay::recorder(
+        &job.replay,
+        formation,
+        Some(&job.terrain),
+        gait,
+        format!("{} on {}, {}", gait.name, formation.name, source.label()),
+        &serde_json::json!({
+            "engine": source.name(),
+            "terrain": job.terrain.name(),
+            "cycles": job.cycles,
+            "dt_s": sim.dt(),
+            "command": job.provenance.command,
+            "wormesh": job.provenance.wormesh,
+        }),
+    )?;
+    let mut scene = wormesh_sim::Scene::default();
+    crate::replay::capture(&mut sim, &mut recorder, &mut scene)?;
     progress.start("simulating", sim.total_steps() as u64);
     let mut written = Ok(());
     let mut reported = 0;
-    let stepped = sim.run(|sim| {
+    let stepped = loop {
+        if sim.done() {
+            break Ok(());
+        }
+        if let Err(e) = sim.step() {
+            break Err(e);
+        }
+        crate::replay::capture(&mut sim, &mut recorder, &mut scene)?;
         let n = sim.steps_done();
-        if n % REPORT_EVERY == 0 || sim.done() {
+        if n.is_multiple_of(REPORT_EVERY) || sim.done() {
             if let Some(csv) = &mut csv {
                 written = csv.write_new(&sim.trajectory).and_then(|_| csv.flush());
             }
             progress.advance((n - reported) as u64);
             reported = n;
         }
-        written.is_ok() && !cancel.is_cancelled()
-    });
+        if written.is_err() || cancel.is_cancelled() {
+            break Ok(());
+        }
+    };
     progress.finish();
     written?;
+    let replay = crate::replay::finish(recorder)?;
+    if let Some((_, folder)) = &mut folder {
+        for file in replay
+            .rerun
+            .iter()
+            .map(|r| &r.0)
+            .chain(replay.gif.iter().map(|g| &g.0))
+        {
+            folder.wrote(file)?;
+        }
+    }
     if let Some(csv) = &mut csv {
         csv.write_new(&sim.trajectory)?;
         csv.flush()?;
@@ -261,7 +305,6 @@ fn run_simulation(
     let diagnostics = sim.diagnostics();
     let joints = diagnostics.joints.as_ref();
     let [first, last] = summary.chain_end_travel(formation, gait.active);
-    let source = Source::Engine(job.engine.clone());
     let shown = corner_bodies(formation);
     let frame = Some(summary.frame_heading);
     let mut plot_png = None;
@@ -346,6 +389,7 @@ fn run_simulation(
         summary_json,
         plot: plot_png,
         trajectory: sim.trajectory,
+        replay,
     })
 }
 
@@ -445,7 +489,8 @@ pub struct Shapes {
 
 /// The closed mesh shape of `gait` at `samples` instants of one cycle: `shape.csv` (every
 /// CM's pose, mm and degrees) in `out` (None: nothing written), its summary and the
-/// shapes; `progress` counts the instants.
+/// shapes; `progress` counts the instants; `replay` records the shapes standing at the
+/// origin (one cycle).
 pub fn shape(
     formation: &Formation,
     gait: &Gait,
@@ -453,11 +498,13 @@ pub fn shape(
     (out, force): (Option<&Path>, bool),
     provenance: Provenance,
     progress: &dyn Progress,
-) -> Result<(ShapeSummary, Shapes), StudyError> {
+    replay: &ReplayOptions,
+) -> Result<(ShapeSummary, Shapes, ReplayWritten), StudyError> {
     if !(1..=100_000).contains(&samples) {
         return Err(StudyError::out_of_range("--samples", samples, "1..=100000"));
     }
     wormesh_core::shape::check_size(formation)?;
+    crate::replay::check(replay, 1.0)?;
     let mut folder = match out {
         Some(out) => Some(RunFolder::claim(
             out,
@@ -475,6 +522,15 @@ pub fn shape(
         )?),
         None => None,
     };
+    let mut recorder = crate::replay::recorder(
+        replay,
+        formation,
+        None,
+        gait,
+        format!("{} on {}: the closed mesh shape", gait.name, formation.name),
+        &serde_json::json!({"samples": samples, "command": provenance.command}),
+    )?;
+    let mut scene = wormesh_sim::Scene::default();
     let mut solver = ShapeSolver::new(formation, gait);
     let mut text = String::from("t_s,residual_mm,residual_deg,energy_mJ");
     for c in formation.cells() {
@@ -490,6 +546,10 @@ pub fn shape(
     for k in 0..samples {
         let t = gait.period() * k as f64 / samples as f64;
         let s = solver.solve(t);
+        if let Some(r) = recorder.as_mut().filter(|r| r.wants(t)) {
+            crate::replay::shape_scene(formation, &s, &mut scene);
+            r.record(&scene)?;
+        }
         progress.advance(1);
         res_m = res_m.max(s.residual_m);
         res_rad = res_rad.max(s.residual_rad);
@@ -523,11 +583,20 @@ pub fn shape(
         text.push('\n');
     }
     progress.finish();
+    let written = crate::replay::finish(recorder)?;
     let mut shape_csv = String::new();
     if let (Some(out), Some(folder)) = (out, folder.as_mut()) {
         let path = out.join("shape.csv");
         write_file(&path, &text)?;
         folder.wrote(&path)?;
+        for file in written
+            .rerun
+            .iter()
+            .map(|r| &r.0)
+            .chain(written.gif.iter().map(|g| &g.0))
+        {
+            folder.wrote(file)?;
+        }
         folder.end(Status::Finished, None)?;
         shape_csv = path.display().to_string();
     }
@@ -547,7 +616,7 @@ pub fn shape(
         shape_csv,
         provenance,
     };
-    Ok((summary, shapes))
+    Ok((summary, shapes, written))
 }
 
 /// The joint targets (Eq. 1, every joint of Table 1) and motor targets (phi_1, phi_2 of

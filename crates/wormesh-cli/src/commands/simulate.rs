@@ -2,7 +2,7 @@
 //! joint-level rapier engine).
 
 use crate::args::stem;
-use crate::args::{EngineArgs, GaitArgs};
+use crate::args::{say_replay, EngineArgs, GaitArgs, ReplayArgs};
 use crate::progress::{cancel, Bar};
 use crate::say::say;
 use anyhow::Result;
@@ -45,6 +45,8 @@ pub struct Args {
     /// Draw every CM's path in paths.png, not only the corners and the centre.
     #[arg(long)]
     pub all_cms: bool,
+    #[command(flatten)]
+    pub replay: ReplayArgs,
 }
 
 /// Runs `wormesh simulate`.
@@ -75,6 +77,7 @@ pub fn run(args: &Args) -> Result<()> {
         out: Some(out.clone()),
         force: args.force,
         all_cms: args.all_cms,
+        replay: args.replay.options()?,
         provenance: Provenance::of_this_process(),
     };
     let done = simulate(&job, &Bar::new(args.json), &cancel())?;
@@ -156,6 +159,7 @@ pub fn run(args: &Args) -> Result<()> {
             shown(&done.summary_json).unwrap_or_default(),
             shown(&done.plot).unwrap_or_default()
         );
+        say_replay(&done.replay)?;
     }
     if s.interrupted {
         return Err(StudyError::Interrupted(format!(
