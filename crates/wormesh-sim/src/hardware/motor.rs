@@ -70,21 +70,30 @@ impl DcMotor {
 
     /// Motor torque for a command at the present rate, N m.
     pub fn torque(&self, c: Command) -> f64 {
-        self.params.kt * self.current_for(c)
+        let p = &self.params;
+        // kt (v - kt rate) / R, in this order: the firmware-drive goldens are bit-exact.
+        self.voltage(c)
+            .map_or(0.0, |v| p.kt * (v - p.kt * self.rate) / p.resistance)
     }
 
     /// Winding current for a command at the present rate, A (zero when coasting).
     pub fn current_for(&self, c: Command) -> f64 {
         let p = &self.params;
+        self.voltage(c)
+            .map_or(0.0, |v| (v - p.kt * self.rate) / p.resistance)
+    }
+
+    /// The winding's voltage under command `c`, V; None when coasting (open winding).
+    fn voltage(&self, c: Command) -> Option<f64> {
+        let p = &self.params;
         let d = c.pwm as f64 / p.pwm_top.max(1) as f64;
-        let v = match c.mode {
-            Mode::Forward => p.voltage * d,
-            Mode::Reverse => -p.voltage * d,
+        match c.mode {
+            Mode::Forward => Some(p.voltage * d),
+            Mode::Reverse => Some(-p.voltage * d),
             // Shorted winding: dynamic braking through the back-EMF.
-            Mode::Brake => 0.0,
-            Mode::Coast => return 0.0,
-        };
-        (v - p.kt * self.rate) / p.resistance
+            Mode::Brake => Some(0.0),
+            Mode::Coast => None,
+        }
     }
 
     /// Advances by `dt` s under command `c` and a joint-side load torque `load` N m
@@ -93,7 +102,7 @@ impl DcMotor {
         let p = &self.params;
         let inertia = p.rotor_inertia + p.load_inertia / (p.gear * p.gear);
         self.current = self.current_for(c);
-        let drive = p.kt * self.current - load / p.gear - p.viscous * self.rate;
+        let drive = self.torque(c) - load / p.gear - p.viscous * self.rate;
         let mut rate = self.rate + drive / inertia * dt;
         // Coulomb friction: opposes the motion, and holds a slow shaft still.
         let f = p.coulomb / inertia * dt;
