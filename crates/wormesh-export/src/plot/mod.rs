@@ -19,7 +19,8 @@ use wormesh_core::trajectory::Trajectory;
 
 static FONT: Once = Once::new();
 
-fn register_font() {
+/// Registers the plots' font (DejaVu Sans) with plotters, once.
+pub(crate) fn register_font() {
     FONT.call_once(|| {
         // The font is valid TTF data shipped by the dejavu crate.
         let _ = plotters::style::register_font(

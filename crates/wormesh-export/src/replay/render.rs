@@ -4,26 +4,13 @@
 //! frame stores only the pixels that changed).
 
 use super::{Ground, View};
+use crate::plot::register_font;
 use crate::ExportError;
 use nalgebra::Vector3;
 use plotters::prelude::*;
 use std::collections::HashMap;
 use std::path::Path;
-use std::sync::Once;
 use wormesh_sim::scene::{Module, Scene};
-
-static FONT: Once = Once::new();
-
-fn register_font() {
-    FONT.call_once(|| {
-        // The font is valid TTF data shipped by the dejavu crate.
-        let _ = plotters::style::register_font(
-            "sans-serif",
-            FontStyle::Normal,
-            dejavu::sans::regular(),
-        );
-    });
-}
 
 const BACKGROUND: [u8; 3] = [250, 250, 248];
 const GROUND: [u8; 3] = [228, 230, 222];
