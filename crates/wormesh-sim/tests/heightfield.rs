@@ -7,9 +7,14 @@
 
 mod common;
 
+use wormesh_core::{Formation, Gait};
+use wormesh_sim::contact::stance::{stand, ContactBody};
 use wormesh_sim::contact::Coulomb;
 use wormesh_sim::engine::rapier::Drive;
-use wormesh_sim::{EngineConfig, HeightField, Terrain, TerrainSpec};
+use wormesh_sim::engine::shape::{BodyModel, BodySample};
+use wormesh_sim::{
+    EngineConfig, HeightField, RunConfig, SimError, Simulation, Terrain, TerrainSpec,
+};
 
 /// The default contact law and friction on `ground`.
 fn on(ground: HeightField) -> Terrain {
@@ -228,16 +233,70 @@ fn a_png_height_field_is_read_beside_the_terrain_file_with_its_scale() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// The repository's gravel example (`examples/gravel.toml`, 2 mm RMS), with its RMS
+/// height set to `rms_mm` mm.
+fn gravel_example(rms_mm: f64) -> Terrain {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/gravel.toml");
+    let text = std::fs::read_to_string(path).unwrap();
+    assert!(
+        text.contains("rms_mm = 2.0"),
+        "the example's RMS field moved"
+    );
+    let text = text.replace("rms_mm = 2.0", &format!("rms_mm = {rms_mm:?}"));
+    TerrainSpec::from_toml(&text).unwrap().build().unwrap()
+}
+
+/// A run of `preset` with `sets` over `cycles` cycles on `terrain`: the COM's travel
+/// over the cycles after the first (m), the last sample's time (s), and the error that
+/// stopped it, if one did.
+fn walk(
+    preset: &str,
+    sets: &[&str],
+    terrain: &Terrain,
+    engine: &EngineConfig,
+    cycles: f64,
+) -> ([f64; 2], f64, Option<SimError>) {
+    let imc = Formation::imc();
+    let gait = Gait::resolve(&common::spec(preset, sets), &imc).unwrap();
+    let period = gait.period();
+    let config = RunConfig { cycles, dt: None };
+    let mut sim = Simulation::new(&imc, Box::new(gait), terrain, engine, config).unwrap();
+    let error = sim.run(|_| true).err();
+    let tr = &sim.trajectory;
+    let end = tr.t.last().copied().unwrap_or(0.0);
+    let from = tr.t.iter().position(|&t| t >= period - 1e-9).unwrap();
+    let (a, b) = (tr.row(from)[0], tr.row(tr.len() - 1)[0]);
+    ([b[0] - a[0], b[1] - a[1]], end, error)
+}
+
+/// The default engine's run of `preset` with `sets` on the gravel example through
+/// `cycles` cycles of 4 s, and its travel against the inertial mode's over cycles 2 to
+/// `cycles` (the two agree on the floor; on gravel the path depends on the ground met,
+/// so the bound is `tolerance` of the inertial travel).
+fn walks_as_the_inertial_mode(preset: &str, sets: &[&str], cycles: f64, tolerance: f64) {
+    let gravel = gravel_example(2.0);
+    let (d, end, error) = walk(preset, sets, &gravel, &EngineConfig::default(), cycles);
+    assert!(error.is_none(), "{preset} {sets:?}: {error:?}");
+    assert!(
+        end >= cycles * 4.0 - 1e-6,
+        "{preset} {sets:?} ends at {end} s"
+    );
+    let (i, _, error) = walk(preset, sets, &gravel, &EngineConfig::inertial(), cycles);
+    assert!(error.is_none(), "{preset} {sets:?} inertial: {error:?}");
+    let gap = (d[0] - i[0]).hypot(d[1] - i[1]);
+    let inertial = i[0].hypot(i[1]);
+    assert!(
+        gap < tolerance * inertial,
+        "{preset} {sets:?}: {d:?} m against the inertial mode's {i:?} m"
+    );
+}
+
 #[test]
 fn the_quasi_static_stance_holds_at_the_kinks_of_the_gravel_example() {
-    // Bilinear heights have kinks at the cell edges; a stance with a contact point on one
-    // has no zero gradient, and before the kink tolerance the default engine stopped at
-    // t = 16.05 s ("no vertical balance") on the repository's own gravel example.
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/gravel.toml");
-    let t = TerrainSpec::from_toml(&std::fs::read_to_string(path).unwrap())
-        .unwrap()
-        .build()
-        .unwrap();
+    // Bilinear heights have kinks at the cell edges; before the kink tolerance the
+    // default engine stopped at t = 16.05 s ("no vertical balance") on the repository's
+    // own gravel example.
+    let t = gravel_example(2.0);
     let (d, tr) = common::fig9a_travel(&t, &EngineConfig::default(), 5.0);
     let period = 4.0;
     assert!(tr.t.last().copied().unwrap_or(0.0) >= 5.0 * period - 1e-6);
@@ -247,4 +306,103 @@ fn the_quasi_static_stance_holds_at_the_kinks_of_the_gravel_example() {
         per_cycle > 15.0 && per_cycle < 30.0,
         "{per_cycle} mm a cycle"
     );
+}
+
+#[test]
+fn the_stance_on_the_gravel_example_balances_to_its_tolerance_everywhere() {
+    // The pedal wave's and the sweep's best gait's bodies at 16 phases, stood at 60
+    // places and headings on the gravel example from level ground: every stance carries
+    // the weight with no moment to 1e-9 of the weight (N, N m per m). Before the balance
+    // was continuous at the cell edges (the line search took the potential with the
+    // heights following the points, whose slope is not the balance's), Newton's method
+    // could cycle between two stances there and stop the run ("no vertical balance":
+    // the pedal wave at t = 17.89 s, the sweep's best at 13.83 s).
+    let gravel = gravel_example(2.0);
+    let imc = Formation::imc();
+    let weight = imc.mass() * wormesh_core::GRAVITY;
+    let mut sample = BodySample::default();
+    let mut worst: f64 = 0.0;
+    for (preset, sets) in [
+        ("pedal", &[][..]),
+        ("fig9a", &["beta=1.833pi", "A_h=pi/30"][..]),
+    ] {
+        let gait = Gait::resolve(&common::spec(preset, sets), &imc).unwrap();
+        let model = BodyModel::build(&imc, &gait, 64, 20);
+        for k in 0..16 {
+            model.eval_points(k as f64 * gait.period() / 16.0, &mut sample);
+            let body = ContactBody {
+                mass: imc.mass(),
+                points: &sample.points,
+                elements: &model.layout.elements,
+            };
+            for j in 0..60 {
+                let a = j as f64;
+                let at = (0.4 * (a * 0.37).sin(), 0.4 * (a * 0.61).cos(), a * 0.53);
+                let s = stand(&gravel, &body, at, None)
+                    .unwrap_or_else(|| panic!("{preset} phase {k}/16 at {at:?}: no stance"));
+                let sum: f64 = s.normals.iter().sum();
+                let (mx, my) = s
+                    .normals
+                    .iter()
+                    .zip(&s.offsets)
+                    .fold((0.0, 0.0), |(x, y), (n, o)| (x + n * o.y, y - n * o.x));
+                worst = worst.max(((sum - weight).hypot(mx).hypot(my)) / weight);
+            }
+        }
+    }
+    assert!(worst < 1e-8, "residual {worst} of the weight");
+}
+
+#[test]
+fn the_pedal_wave_walks_through_the_gravel_example_as_the_inertial_mode_does() {
+    // It stopped at t = 17.89 s (cycle 4.5) with "no vertical balance"; over cycles
+    // 2-5 it now walks 2.20 mm/s against the inertial mode's 2.22.
+    walks_as_the_inertial_mode("pedal", &[], 5.0, 0.1);
+}
+
+#[test]
+fn the_sweeps_best_gait_walks_through_the_gravel_example_as_the_inertial_mode_does() {
+    // beta = 1.833 pi, A_h = pi/30 on fig9a stopped at t = 13.83 s (cycle 3.5) with
+    // "no vertical balance"; over cycles 2-4 it now walks within a few % of the inertial
+    // mode.
+    walks_as_the_inertial_mode("fig9a", &["beta=1.833pi", "A_h=pi/30"], 4.0, 0.1);
+}
+
+#[test]
+fn the_slow_limit_on_4_mm_gravel_stops_as_a_slide_and_says_so() {
+    // On gravel of 4 mm RMS the ground under fig9a's few loaded modules slopes enough
+    // that their normal forces push the mesh harder than friction holds: the slow limit
+    // (massless) has no balance there, and its friction balance ran off to a twist of
+    // 1e154 m/s that the run took as a step. It stops at t = 10.37 s naming the slide,
+    // the modules that stand and the engines that follow a slide.
+    let rough = gravel_example(4.0);
+    let (_, end, error) = walk("fig9a", &[], &rough, &EngineConfig::slow_limit(), 3.0);
+    let Some(SimError::Unstable { t, reason }) = error else {
+        panic!("the slow limit ran through: {error:?}");
+    };
+    assert!(
+        (t - 10.37).abs() < 0.05 && end < t,
+        "stopped at {t} s, last sample {end} s"
+    );
+    for words in [
+        "the mesh slides",
+        "slow limit",
+        "shape-inertial",
+        "normal forces M",
+    ] {
+        assert!(reason.contains(words), "{reason}");
+    }
+    // With the body's momentum the default engine rocks through, as far as the inertial
+    // mode (31.7 and 32.0 mm over cycles 2-3; across the gait they part: 0.9 and 6.6 mm).
+    let (d, _, error) = walk("fig9a", &[], &rough, &EngineConfig::default(), 3.0);
+    assert!(error.is_none(), "{error:?}");
+    let (i, _, error) = walk("fig9a", &[], &rough, &EngineConfig::inertial(), 3.0);
+    assert!(error.is_none(), "{error:?}");
+    let (far, inertial) = (d[0].hypot(d[1]), i[0].hypot(i[1]));
+    assert!(
+        (far - inertial).abs() < 0.1 * inertial,
+        "{d:?} m against {i:?} m"
+    );
+    let gap = (d[0] - i[0]).hypot(d[1] - i[1]);
+    assert!(gap < 0.25 * inertial, "{d:?} m against {i:?} m");
 }

@@ -170,6 +170,36 @@ pub fn min_dissipation(
         .then(|| (nu, cost(&nu, 0.0) + load.dot(&nu) - kinetic(&nu)))
 }
 
+/// The friction's margin against a planar load `load` = (F_X, F_Y N, M_z N m) along the
+/// twist direction `nu` (V_X, V_Y m/s, omega rad/s; scaled to unit norm here), W per unit
+/// twist: the rate-independent dissipation of a body moving that way less the load's
+/// power, sum_i D_i(V + omega z x r_i) - load . nu (the drifts left out). Negative: the
+/// friction cannot hold the load against a motion that way, so the slow limit's
+/// balance ([`min_dissipation`] without momentum) has no minimum, its cost falling
+/// without bound along `nu`: the mesh slides. None for a zero or non-finite `nu`.
+pub fn holding_margin(
+    law: &dyn ContactModel,
+    contacts: &[FrictionContact],
+    load: Vector3<f64>,
+    nu: Vector3<f64>,
+) -> Option<f64> {
+    // Scaled first: a twist that ran off may be too large to square.
+    let scale = nu.amax();
+    if !(scale.is_finite() && scale > 0.0) {
+        return None;
+    }
+    let d = (nu / scale).normalize();
+    let held: f64 = contacts
+        .iter()
+        .filter(|c| c.load > 0.0)
+        .map(|c| {
+            let slip = Vector2::new(d[0] - d[2] * c.lever.y, d[1] + d[2] * c.lever.x);
+            law.dissipation(c.element, c.load, slip, 0.0)
+        })
+        .sum();
+    Some(held - load.dot(&d))
+}
+
 /// Adds B^T g and B^T h B to `grad` and `hess`, B = d u / d nu = [[1, 0, -r_y], [0, 1,
 /// r_x]] the slip's Jacobian for a contact at lever `r` (h symmetric).
 fn add_projected(
@@ -246,5 +276,38 @@ mod tests {
         let (nu, _) =
             min_dissipation(&law, &c, Vector3::zeros(), None, Vector3::zeros(), 1e-12).unwrap();
         assert!((nu[0] + 0.002).abs() < 1e-9 && nu[1].abs() < 1e-9, "{nu}");
+    }
+
+    #[test]
+    fn a_load_beyond_what_friction_holds_has_a_negative_margin_along_the_run_off() {
+        // Two contacts 0.1 m either side of the centre, 1 N of friction load each: they
+        // hold up to 2 N along X (margin 2 - F along +X), and a moment of at most
+        // 2 x 0.1 N m about the vertical.
+        let law = Coulomb {
+            stiffness: 2e4,
+            damping: 0.0,
+        };
+        let c = contacts(&[1.0, 1.0], &[(0.0, 0.1), (0.0, -0.1)], &[(0.0, 0.0); 2]);
+        let along_x = Vector3::new(1.0, 0.0, 0.0);
+        let held = Vector3::new(1.5, 0.0, 0.0);
+        let margin = holding_margin(&law, &c, held, along_x).unwrap();
+        assert!((margin - 0.5).abs() < 1e-12, "{margin}");
+        // Held: the slow limit's balance is finite and its margin positive.
+        let (nu, _) = min_dissipation(&law, &c, held, None, Vector3::zeros(), 1e-9).unwrap();
+        assert!(nu.norm() < 1e-6, "{nu}");
+        // 2.5 N: the balance runs off along +X, and the margin there says so.
+        let pushed = Vector3::new(2.5, 0.0, 0.0);
+        let (nu, _) = min_dissipation(&law, &c, pushed, None, Vector3::zeros(), 1e-9).unwrap();
+        let margin = holding_margin(&law, &c, pushed, nu).unwrap();
+        assert!(margin < 0.0 && nu[0] > 1.0, "{nu}, margin {margin}");
+        // A moment alone beyond 0.2 N m: the same.
+        let twisted = Vector3::new(0.0, 0.0, 0.25);
+        let spin = Vector3::new(0.0, 0.0, 1.0);
+        let margin = holding_margin(&law, &c, twisted, spin).unwrap();
+        assert!((margin + 0.05).abs() < 1e-12, "{margin}");
+        // No direction, no margin (a twist too large to square is still one).
+        assert!(holding_margin(&law, &c, pushed, Vector3::zeros()).is_none());
+        let huge = Vector3::new(1e200, 0.0, 0.0);
+        assert!(holding_margin(&law, &c, pushed, huge).unwrap() < 0.0);
     }
 }

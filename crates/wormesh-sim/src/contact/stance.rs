@@ -81,10 +81,18 @@ fn orientation_second_derivatives(theta: f64, roll: f64, pitch: f64) -> [Matrix3
 }
 
 /// The potential energy of the body's vertical degrees of freedom u = (z, roll, pitch):
-/// V(u) = m g z + sum E(d_i) over penetrating points (depth d_i = ground - point, E the
-/// contact model's stored energy, 1/2 k d^2 for a linear spring). Its minima are the
-/// stable stances (gradient zero: the normal forces carry the weight with no moment
-/// about the centre of mass).
+/// V(u) = m g z + sum E(d_i) over penetrating points (depth d_i = h_i - point height, E
+/// the contact model's stored energy, 1/2 k d^2 for a linear spring), with the ground
+/// height h_i under each point held at a given value. Its minima are the stable stances
+/// (gradient zero: the vertical normal forces carry the weight with no moment about the
+/// centre of mass).
+///
+/// The balance sought is that gradient with each h_i the ground under the point where
+/// the stance puts it, a continuous function of u on any ground (bilinear heights are
+/// continuous, their slopes are not). It is not the gradient of V with h_i following
+/// the points, whose value has kinks at the cell edges of a height field and whose
+/// slope there is not the balance's: each Newton step's line search takes V with the
+/// heights held where the step starts, whose gradient there is the balance's exactly.
 struct Potential<'a> {
     terrain: &'a Terrain,
     /// The ground's height where it is one plane (no lookup per point).
@@ -141,9 +149,10 @@ impl Rows {
 }
 
 impl Potential<'_> {
-    /// Penetration of the point at body offset `p` for stance height `z`, m.
-    fn depth(&self, rows: &Rows, p: &Vector3<f64>, z: f64) -> f64 {
-        let ground = match self.plane {
+    /// The ground's height under the point at body offset `p` for the stance's
+    /// orientation, m.
+    fn ground(&self, rows: &Rows, p: &Vector3<f64>) -> f64 {
+        match self.plane {
             Some(h) => h,
             None => {
                 let (x, y) = (
@@ -152,18 +161,30 @@ impl Potential<'_> {
                 );
                 self.terrain.height(self.x + x, self.y + y)
             }
-        };
+        }
+    }
+
+    /// The ground's height under every point at stance `u`, m, into `heights`.
+    fn grounds(&self, u: &Vector3<f64>, heights: &mut Vec<f64>) {
+        let rows = Rows::new(self.theta, u);
+        heights.clear();
+        heights.extend(self.body.points.iter().map(|p| self.ground(&rows, p)));
+    }
+
+    /// Penetration of the point at body offset `p` for stance height `z` over ground
+    /// height `ground`, m.
+    fn depth(rows: &Rows, p: &Vector3<f64>, z: f64, ground: f64) -> f64 {
         ground - (z + rows.height(p))
     }
 
-    /// The value and the gradient.
-    fn value_gradient(&self, u: &Vector3<f64>) -> (f64, Vector3<f64>) {
+    /// The value and the gradient, the ground held at `heights` (one a point, m).
+    fn value_gradient(&self, u: &Vector3<f64>, heights: &[f64]) -> (f64, Vector3<f64>) {
         let law = self.terrain.contact();
         let rows = Rows::new(self.theta, u);
         let mut v = self.weight * u[0];
         let mut g = Vector3::new(self.weight, 0.0, 0.0);
-        for (p, &e) in self.body.points.iter().zip(self.body.elements) {
-            let d = self.depth(&rows, p, u[0]);
+        for ((p, &e), &h) in self.body.points.iter().zip(self.body.elements).zip(heights) {
+            let d = Self::depth(&rows, p, u[0], h);
             if d > 0.0 {
                 v += law.normal_energy(e, d);
                 g -= rows.lever(p) * law.normal_force(e, d, 0.0);
@@ -173,13 +194,19 @@ impl Potential<'_> {
     }
 
     /// The gradient's partial derivative in time for contact point rates `rates` (body
-    /// frame).
-    fn gradient_rate(&self, u: &Vector3<f64>, rates: &[Vector3<f64>]) -> Vector3<f64> {
+    /// frame), the ground held at `heights`.
+    fn gradient_rate(
+        &self,
+        u: &Vector3<f64>,
+        heights: &[f64],
+        rates: &[Vector3<f64>],
+    ) -> Vector3<f64> {
         let law = self.terrain.contact();
         let rows = Rows::new(self.theta, u);
         let mut gt = Vector3::zeros();
-        for ((p, &e), v) in self.body.points.iter().zip(self.body.elements).zip(rates) {
-            let d = self.depth(&rows, p, u[0]);
+        let points = self.body.points.iter().zip(self.body.elements).zip(heights);
+        for (((p, &e), &h), v) in points.zip(rates) {
+            let d = Self::depth(&rows, p, u[0], h);
             if d <= 0.0 {
                 continue;
             }
@@ -192,15 +219,15 @@ impl Potential<'_> {
     }
 
     /// The Hessian: sum k a a^T - sum N d2(o_z)/du2 over penetrating points (k the
-    /// contact stiffness, N the normal force).
-    fn hessian(&self, u: &Vector3<f64>) -> Matrix3<f64> {
+    /// contact stiffness, N the normal force), the ground held at `heights`.
+    fn hessian(&self, u: &Vector3<f64>, heights: &[f64]) -> Matrix3<f64> {
         let law = self.terrain.contact();
         let rows = Rows::new(self.theta, u);
         let [rr, rp, pp] = orientation_second_derivatives(self.theta, u[1], u[2]);
         let (rr, rp, pp) = (rr.row(2), rp.row(2), pp.row(2));
         let mut m = Matrix3::zeros();
-        for (p, &e) in self.body.points.iter().zip(self.body.elements) {
-            let d = self.depth(&rows, p, u[0]);
+        for ((p, &e), &h) in self.body.points.iter().zip(self.body.elements).zip(heights) {
+            let d = Self::depth(&rows, p, u[0], h);
             if d <= 0.0 {
                 continue;
             }
@@ -222,10 +249,11 @@ impl Potential<'_> {
     }
 }
 
-/// The largest residual force and moment of a stance on a height field, relative to the
-/// weight (N, and N m per m of lever): where a contact point sits on a cell edge the
-/// potential has a kink and its gradient does not vanish (see [`stand_with_rates`]).
-pub const KINK_TOLERANCE: f64 = 1e-3;
+/// The largest residual force and moment of a stance, relative to the weight (N, and
+/// N m per m of lever), on every ground: the balance is continuous in the stance even
+/// where a contact point crosses a cell edge of a height field, so Newton's method takes
+/// it there as anywhere (see [`Potential`]).
+pub const BALANCE_TOLERANCE: f64 = 1e-9;
 
 /// Solves the vertical balance of `body` at horizontal position (x, y) and heading
 /// theta: the stable stance (height, roll, pitch) nearest `guess`, a local minimum of the
@@ -276,17 +304,21 @@ pub fn stand_with_rates(
     };
     let tolerance = 1e-12 * weight;
     let mut iterations = 0;
-    let (mut v0, mut g) = pot.value_gradient(&u);
+    // The ground under each point where the current stance puts it.
+    let mut heights = Vec::with_capacity(points.len());
+    pot.grounds(&u, &mut heights);
+    let (mut v0, mut g) = pot.value_gradient(&u, &heights);
     while g.norm() > tolerance && iterations < 200 {
         iterations += 1;
         if (g[0] - weight).abs() < 1e-300 {
             // Nothing touches: lower the body until it does.
             let k = law.normal_stiffness(Element::CmBottom, 0.0);
             u[0] -= weight / (k * points.len() as f64) + 1e-4;
-            (v0, g) = pot.value_gradient(&u);
+            pot.grounds(&u, &mut heights);
+            (v0, g) = pot.value_gradient(&u, &heights);
             continue;
         }
-        let hess = pot.hessian(&u);
+        let hess = pot.hessian(&u, &heights);
         // Newton where the Hessian is positive definite, else a shifted one (descent).
         let step = match hess.cholesky() {
             Some(c) => c.solve(&(-g)),
@@ -297,16 +329,22 @@ pub fn stand_with_rates(
                     .solve(&(-g))
             }
         };
+        // The line search on the potential with the ground held where the step starts
+        // (smooth, and its gradient at the start is the balance's).
         let slope = g.dot(&step);
         let mut alpha = 1.0;
         let mut accepted = false;
         for _ in 0..60 {
             let trial = u + step * alpha;
-            let (vt, gt) = pot.value_gradient(&trial);
+            let (vt, gt) = pot.value_gradient(&trial, &heights);
             if vt <= v0 + 1e-4 * alpha * slope || gt.norm() < 0.5 * g.norm() {
                 u = trial;
-                v0 = vt;
-                g = gt;
+                if pot.plane.is_some() {
+                    (v0, g) = (vt, gt);
+                } else {
+                    pot.grounds(&u, &mut heights);
+                    (v0, g) = pot.value_gradient(&u, &heights);
+                }
                 accepted = true;
                 break;
             }
@@ -316,22 +354,14 @@ pub fn stand_with_rates(
             break;
         }
     }
-    // On a height field the potential has kinks where a contact point crosses a cell edge
-    // (bilinear heights are continuous, their slopes are not), and a stance at a kink has
-    // no zero gradient for Newton's method to reach: there the balance is taken to
-    // KINK_TOLERANCE of the weight.
-    let residual = match terrain.ground().height_field() {
-        Some(_) => KINK_TOLERANCE,
-        None => 1e-9,
-    };
-    let balanced = g.norm() <= residual * weight;
+    let balanced = g.norm() <= BALANCE_TOLERANCE * weight;
     if !balanced || !u.iter().all(|v| v.is_finite()) {
         return None;
     }
     let u_dot = match rates {
         Some(rates) => {
-            let gt = pot.gradient_rate(&u, rates);
-            pot.hessian(&u).lu().solve(&(-gt))?
+            let gt = pot.gradient_rate(&u, &heights, rates);
+            pot.hessian(&u, &heights).lu().solve(&(-gt))?
         }
         None => Vector3::zeros(),
     };
@@ -343,9 +373,9 @@ pub fn stand_with_rates(
         iterations,
         ..Default::default()
     };
-    for (p, &e) in points.iter().zip(body.elements) {
+    for ((p, &e), &h) in points.iter().zip(body.elements).zip(&heights) {
         let o = rows.r * p;
-        let depth = pot.depth(&rows, p, u[0]);
+        let depth = Potential::depth(&rows, p, u[0], h);
         stance.normals.push(law.normal_force(e, depth, 0.0));
         stance.max_depth = stance.max_depth.max(depth);
         stance.depths.push(depth);
@@ -390,13 +420,16 @@ mod tests {
         };
         let u = Vector3::new(0.0405, 0.01, -0.02);
         let h = 1e-7;
-        let an = pot.hessian(&u);
+        let mut heights = Vec::new();
+        pot.grounds(&u, &mut heights);
+        let an = pot.hessian(&u, &heights);
         for c in 0..3 {
             let mut up = u;
             up[c] += h;
             let mut um = u;
             um[c] -= h;
-            let fd = (pot.value_gradient(&up).1 - pot.value_gradient(&um).1) / (2.0 * h);
+            let fd = (pot.value_gradient(&up, &heights).1 - pot.value_gradient(&um, &heights).1)
+                / (2.0 * h);
             assert!(
                 (fd - an.column(c)).norm() < 1e-4 * an.norm(),
                 "{fd} vs {}",

@@ -5,9 +5,10 @@
 //! cycle to cycle once the motion is on its limit cycle, and are then reused
 //! ([`super::cycle_reuse`]).
 
+use super::body_model::Owner;
 use super::cycle_reuse::{invariant_ground, CycleCache, StepSolution};
-use super::{friction_contacts, planar_pull, Part, QuasiStaticConfig, ShapeBody};
-use crate::contact::dissipation::{drift_velocities, min_dissipation, Momentum};
+use super::{friction_contacts, planar_pull, BodyModels, Part, QuasiStaticConfig, ShapeBody};
+use crate::contact::dissipation::{drift_velocities, holding_margin, min_dissipation, Momentum};
 use crate::contact::stance::{orientation, stand_with_rates, ContactBody};
 use crate::engine::Engine;
 use crate::scene::Scene;
@@ -230,15 +231,7 @@ impl Engine for QuasiStatic<'_> {
         let pull = planar_pull(terrain, models.mass(), &s, (x_mid, y_mid));
         let holds: f64 = contacts.iter().map(|c| c.load).sum();
         if pull.xy().norm() > 0.0 && pull.xy().norm() >= holds {
-            return Err(SimError::unstable(
-                t_mid,
-                format!(
-                    "the mesh slides: the pull along the ground ({:.3} N) is more than its \
-                     friction holds ({holds:.3} N); the quasi-static mode cannot follow a \
-                     slide (--engine shape-inertial or rapier can)",
-                    pull.xy().norm()
-                ),
-            ));
+            return Err(slide(t_mid, models, &s.normals, pull, holds, self.momentum));
         }
         // The planar momentum: the COM's velocity and the spin about the vertical,
         // I_zz omega + h_z (the shape's internal motion's part h), carried from the last
@@ -265,6 +258,16 @@ impl Engine for QuasiStatic<'_> {
             self.eps_min,
         )
         .ok_or_else(|| SimError::unstable(t_mid, "no friction balance (no loaded contact)"))?;
+        // Without momentum a load beyond what friction holds has no balance: the twist
+        // of least cost runs off without bound along a direction the friction gives
+        // way to, which certifies the slide (a bounded balance has no such direction).
+        if !self.momentum && pull != Vector3::zeros() {
+            if let Some(margin) = holding_margin(law, &contacts, pull, nu) {
+                if margin < 0.0 {
+                    return Err(slide(t_mid, models, &s.normals, pull, holds, false));
+                }
+            }
+        }
         let slips: Vec<f64> = contacts.iter().map(|c| c.slip(&nu).norm()).collect();
         let power: f64 = contacts.iter().zip(&slips).map(|(c, s)| c.load * s).sum();
         let step_stats = StepStats::of(&s.normals, &slips, nu[0].hypot(nu[1]), s.max_depth)
@@ -305,4 +308,54 @@ impl Engine for QuasiStatic<'_> {
         }
         Ok(())
     }
+}
+
+/// The error of a step whose planar load (`pull`: F_X, F_Y N, M_z N m) friction cannot
+/// hold at `t` s: the mesh slides, which no quasi-static step follows (the slow limit,
+/// massless, not even for an instant). Names the modules that stand on the ground
+/// (their normal forces from `normals`, N, one a contact point) and the engines that
+/// follow a slide.
+fn slide(
+    t: f64,
+    models: &BodyModels,
+    normals: &[f64],
+    pull: Vector3<f64>,
+    holds: f64,
+    momentum: bool,
+) -> SimError {
+    let formation = models.formation();
+    let mut loads: Vec<(String, f64)> = Vec::new();
+    for (owner, &n) in models.layout.owners.iter().zip(normals) {
+        if n <= 0.0 {
+            continue;
+        }
+        let name = match *owner {
+            Owner::Cm(c) => formation.cells().get(c).map(|c| c.name()),
+            Owner::Jm(k) => formation.jms().get(k).map(|j| j.name.clone()),
+        };
+        let name = name.unwrap_or_else(|| "?".into());
+        match loads.iter_mut().find(|(m, _)| *m == name) {
+            Some(l) => l.1 += n,
+            None => loads.push((name, n)),
+        }
+    }
+    let standing: Vec<String> = loads.iter().map(|(m, n)| format!("{m} {n:.2} N")).collect();
+    let mode = if momentum {
+        "the quasi-static mode cannot follow a slide (--engine shape-inertial or rapier can)"
+    } else {
+        "the slow limit, massless, cannot follow a slide (--engine shape, with the body's \
+         momentum, shape-inertial or rapier can)"
+    };
+    SimError::unstable(
+        t,
+        format!(
+            "the mesh slides: the planar load on it (gravity along a slope, the push of the \
+             normal forces on a height field's slopes: {:.3} N, {:.4} N m about the \
+             vertical) is more than friction holds on the modules that stand ({holds:.3} N \
+             at most; their normal forces {}); {mode}",
+            pull.xy().norm(),
+            pull[2],
+            standing.join(", ")
+        ),
+    )
 }
