@@ -98,8 +98,14 @@ impl<'a> ShapeBody<'a> {
             points: &self.sample.points,
             elements: &self.models.layout.elements,
         };
-        stand(self.terrain, &body, (0.0, 0.0, 0.0), None)
-            .ok_or_else(|| SimError::unstable(0.0, "no vertical balance at the start"))
+        stand(self.terrain, &body, (0.0, 0.0, 0.0), None).ok_or_else(|| {
+            SimError::unstable(
+                0.0,
+                "no vertical balance at the start: no height, roll and pitch of the \
+                     mesh's first shape on the ground at the origin carries its weight with \
+                     no moment",
+            )
+        })
     }
 
     /// The trajectory sample: the CMs of the shape at `t` placed by the body pose (planar

@@ -223,7 +223,13 @@ impl Engine for QuasiStatic<'_> {
         let (s, u_dot) = stand_with_rates(terrain, &body, rates, at, Some(guess))
             .or_else(|| stand_with_rates(terrain, &body, rates, at, None))
             .ok_or_else(|| {
-                SimError::unstable(t_mid, "no vertical balance (the mesh cannot stand)")
+                SimError::unstable(
+                    t_mid,
+                    "no vertical balance (the mesh cannot stand): no height, roll and pitch \
+                     of the mesh on the ground here carries its weight with no moment, \
+                     from the last stance or from level; it tips over or drops, which the \
+                     quasi-static mode cannot follow (--engine shape-inertial or rapier can)",
+                )
             })?;
         let drifts = drift_velocities(&sample.points, &sample.point_rates, theta_mid, &s, &u_dot);
         let contacts = friction_contacts(terrain, &body, &s, &drifts, (x_mid, y_mid));
