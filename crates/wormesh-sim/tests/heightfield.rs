@@ -293,9 +293,10 @@ fn walks_as_the_inertial_mode(preset: &str, sets: &[&str], cycles: f64, toleranc
 
 #[test]
 fn the_quasi_static_stance_holds_at_the_kinks_of_the_gravel_example() {
-    // Bilinear heights have kinks at the cell edges; before the kink tolerance the
-    // default engine stopped at t = 16.05 s ("no vertical balance") on the repository's
-    // own gravel example.
+    // Bilinear heights have kinks at the cell edges, where the stance's Newton method
+    // once cycled: fig9a stopped at t = 16.05 s ("no vertical balance") on the
+    // repository's own gravel example (then a 1e-3 tolerance on height fields let it
+    // through; now the balance is met there to 1e-9 of the weight).
     let t = gravel_example(2.0);
     let (d, tr) = common::fig9a_travel(&t, &EngineConfig::default(), 5.0);
     let period = 4.0;
