@@ -84,19 +84,21 @@ fn a_horizontal_plate_pressed_down_and_a_vertical_plate_dragged() {
 fn the_contact_law_of_a_cm_corner() {
     let t = granular("zeta_n_per_cm3 = 0.5");
     let law = t.contact();
+    let m = wormesh_core::formation::Morphology::default();
+    let (cm, jm) = (Element::cm_bottom(&m), Element::jm_box(&m));
     // A CM corner stands for a quarter of the 80 mm bottom: 16 cm^2. 3 mm deep, pressed:
     // 0.5 * 1 * 16 * 0.3 = 2.4 N.
-    assert!((law.normal_force(Element::CmBottom, 3e-3, 0.0) - 2.4).abs() < 1e-9);
+    assert!((law.normal_force(cm, 3e-3, 0.0) - 2.4).abs() < 1e-9);
     // A JM box end: half its 70 x 50 mm bottom, 17.5 cm^2: 0.5 * 17.5 * 0.3 = 2.625 N.
-    assert!((law.normal_force(Element::JmBox, 3e-3, 0.0) - 2.625).abs() < 1e-9);
+    assert!((law.normal_force(jm, 3e-3, 0.0) - 2.625).abs() < 1e-9);
     // The drag at fixed depth is alpha_x(0, 0) / alpha_z(0, pi/2) = 0.136 of it.
     assert!((t.friction(0.3, -2.0) - 0.136).abs() < 1e-12);
     let load = 0.136 * 2.4;
     let u = nalgebra::Vector2::new(2e-3, 0.0);
-    let (f, _) = law.tangential(Element::CmBottom, load, u, law.slip_scale(1e-12, 0.0));
+    let (f, _) = law.tangential(cm, load, u, law.slip_scale(1e-12, 0.0));
     assert!((f.x + 0.3264).abs() < 1e-9 && f.y.abs() < 1e-15, "{f}");
     // Moving down at 45 deg as well: 2D-RFT's alpha_x(0, pi/4) = 0.136 cos 45 deg.
-    let (f, _) = law.tangential(Element::CmBottom, load, u, law.slip_scale(1e-12, -2e-3));
+    let (f, _) = law.tangential(cm, load, u, law.slip_scale(1e-12, -2e-3));
     assert!((f.x + 0.3264 * FRAC_PI_4.cos()).abs() < 1e-9, "{f}");
     // Presets and errors name the field.
     assert!(granular("medium = \"glass_beads\"")
@@ -149,7 +151,7 @@ fn a_mesh_at_rest_sinks_until_the_lift_carries_its_weight() {
             }
         }
     }
-    let elements = vec![Element::CmBottom; points.len()];
+    let elements = vec![Element::cm_bottom(&Default::default()); points.len()];
     let mass = 9.0 * 0.45 + 12.0 * 0.20;
     let body = ContactBody {
         mass,
@@ -236,35 +238,53 @@ fn rapier_accepts_granular_ground_and_reports_its_sinkage() {
 }
 
 #[test]
-fn granular_ground_sized_for_another_morphology_is_refused_not_run() {
-    // The elements' areas come from the default morphology (80 mm CMs): a formation
-    // with 100 mm CMs would sink by the wrong depth, so every engine refuses it.
+fn a_formation_with_other_cm_sizes_sinks_by_its_own_area() {
+    // A 3x3 mesh of 100 mm CMs (0.45 kg each), 70 mm JMs (0.20 kg, 50 mm high) at rest
+    // on poppy seeds (zeta = 0.4 N/cm^3): it lies flat on its 36 CM corners, each
+    // carrying a quarter of a 100 mm bottom, so all 9 CMs sink to
+    // d = m g / (zeta alpha_z(0, pi/2) 9 s^2) = 6.45 * 9.81 / (0.4e6 * 1 * 0.09)
+    // = 1.7577 mm (the IMC's 80 mm CMs: 2.746 mm), on both modes of the shape engine
+    // and on rapier.
     let big = Formation::from_toml(
         "name = \"big\"\nrows = 3\ncolumns = 3\ncm_size_mm = 100.0\njm_length_mm = 70.0\n",
     )
     .unwrap();
     let sand = granular("medium = \"poppy_seeds\"");
-    let gait = Gait::preset("fig9a", &big).unwrap();
-    let run = RunConfig {
-        cycles: 1.0,
-        dt: None,
-    };
-    for engine in [
-        EngineConfig::default(),
-        EngineConfig::inertial(),
-        EngineConfig::rapier(wormesh_sim::engine::rapier::Drive::Servo),
+    let mass = 9.0 * 0.45 + 12.0 * 0.20;
+    let d = mass * wormesh_core::GRAVITY / (0.4e6 * 9.0 * 0.1 * 0.1);
+    assert!((d - 1.7577e-3).abs() < 1e-7, "{d}");
+    let spec = common::spec("fig9a", &["A_v=0", "A_h=0"]);
+    let gait = Gait::resolve(&spec, &big).unwrap();
+    // (engine, cycles, tolerance on the CMs' mean sinkage, m): both shape modes stand
+    // on the balance (measured to 1e-16 m); rapier's flexible mesh settles onto it and
+    // shares the load unevenly (measured: mean 1.770 mm, 0.7 % deep; each CM 1.753-1.804
+    // mm, its deepest corner over the run 1.83 mm): 2 % on the mean, 5 % each CM.
+    for (engine, cycles, tolerance) in [
+        (EngineConfig::default(), 1.0, 1e-9),
+        (EngineConfig::inertial(), 0.25, 1e-9),
+        (
+            EngineConfig::rapier(wormesh_sim::engine::rapier::Drive::Servo),
+            0.5,
+            0.02 * d,
+        ),
     ] {
-        let err = Simulation::new(&big, Box::new(gait.clone()), &sand, &engine, run)
-            .err()
-            .expect("refused");
-        let text = err.to_string();
+        let run = RunConfig { cycles, dt: None };
+        let mut sim = Simulation::new(&big, Box::new(gait.clone()), &sand, &engine, run).unwrap();
+        sim.run(|_| true).unwrap();
+        let cms = sim.stats.cm_sinkage();
+        assert_eq!(cms.len(), 9);
+        let mean = cms.iter().map(|c| c.0).sum::<f64>() / 9.0;
         assert!(
-            text.contains("16.0 cm^2") && text.contains("25.0") && text.contains("big"),
-            "{text}"
+            (mean - d).abs() < tolerance,
+            "{}: mean sinkage {mean} m vs {d} m",
+            engine.label()
         );
+        for (k, &(m, _)) in cms.iter().enumerate() {
+            assert!(
+                (m - d).abs() < 0.05 * d,
+                "{}: CM {k} {m} m vs {d} m",
+                engine.label()
+            );
+        }
     }
-    // The default morphology runs.
-    let imc = Formation::imc();
-    let g = Gait::preset("fig9a", &imc).unwrap();
-    assert!(Simulation::new(&imc, Box::new(g), &sand, &EngineConfig::default(), run).is_ok());
 }

@@ -212,7 +212,7 @@ mod tests {
                 load: loads[i],
                 lever: Vector2::new(levers[i].0, levers[i].1),
                 drift: Vector2::new(drifts[i].0, drifts[i].1),
-                element: Element::CmBottom,
+                element: Element::cm_bottom(&Default::default()),
                 vertical: 0.0,
             })
             .collect()

@@ -15,11 +15,41 @@ use std::fmt::Debug;
 
 /// The kind of surface element a contact point stands for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Element {
+pub enum ElementKind {
     /// A bottom corner of a CM (a quarter of its bottom face).
     CmBottom,
     /// A bottom end of a JM's box.
     JmBox,
+}
+
+/// The surface element a contact point stands for: its kind and the area of the body's
+/// bottom it carries, m^2, taken from the morphology of the formation the run uses (a
+/// law that scales with area, resistive force theory, reads it; Coulomb contact does not).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Element {
+    /// What the point stands for.
+    pub kind: ElementKind,
+    /// The area it carries, m^2.
+    pub area: f64,
+}
+
+impl Element {
+    /// A CM's bottom corner on morphology `m`: a quarter of the bottom face, s^2 / 4.
+    pub fn cm_bottom(m: &wormesh_core::formation::Morphology) -> Self {
+        Self {
+            kind: ElementKind::CmBottom,
+            area: 0.25 * m.cm_size * m.cm_size,
+        }
+    }
+
+    /// A JM box's bottom end on morphology `m`: half the box's bottom, its length by its
+    /// height over 2 (the JM box's bottom taken as its length by its height).
+    pub fn jm_box(m: &wormesh_core::formation::Morphology) -> Self {
+        Self {
+            kind: ElementKind::JmBox,
+            area: 0.5 * m.jm_length * m.jm_height,
+        }
+    }
 }
 
 /// The force law of one contact point: normal force from its penetration, tangential
@@ -73,12 +103,6 @@ pub trait ContactModel: Send + Sync + Debug {
     /// The normal law as a linear spring and damper (stiffness N/m, damping N s/m), for
     /// a rigid-body solver with soft contacts; None when the model is not one.
     fn linear_spring(&self) -> Option<(f64, f64)> {
-        None
-    }
-
-    /// Why the law does not fit a robot of morphology `m` (its elements' areas are
-    /// another robot's), or None when it does.
-    fn mismatch(&self, _m: &wormesh_core::formation::Morphology) -> Option<String> {
         None
     }
 }
@@ -161,21 +185,23 @@ mod tests {
             stiffness: 2e4,
             damping: 40.0,
         };
+        let m = wormesh_core::formation::Morphology::default();
+        let (cm, jm) = (Element::cm_bottom(&m), Element::jm_box(&m));
         // 0.5 mm deep, sinking at 1 mm/s: 10 N + 0.04 N; lifting off fast: zero, not pulling.
-        assert!((c.normal_force(Element::CmBottom, 5e-4, 1e-3) - 10.04).abs() < 1e-12);
-        assert_eq!(c.normal_force(Element::JmBox, 5e-4, -1.0), 0.0);
-        assert_eq!(c.normal_force(Element::JmBox, -1e-3, 0.0), 0.0);
-        assert!((c.normal_energy(Element::CmBottom, 5e-4) - 2.5e-3).abs() < 1e-15);
+        assert!((c.normal_force(cm, 5e-4, 1e-3) - 10.04).abs() < 1e-12);
+        assert_eq!(c.normal_force(jm, 5e-4, -1.0), 0.0);
+        assert_eq!(c.normal_force(jm, -1e-3, 0.0), 0.0);
+        assert!((c.normal_energy(cm, 5e-4) - 2.5e-3).abs() < 1e-15);
         // Sliding at 3 mm/s along x (well above eps): the full mu N against the slip.
-        let (f, j) = c.tangential(Element::CmBottom, 2.0, Vector2::new(3e-3, 0.0), 1e-9);
+        let (f, j) = c.tangential(cm, 2.0, Vector2::new(3e-3, 0.0), 1e-9);
         assert!((f.x + 2.0).abs() < 1e-9 && f.y.abs() < 1e-15);
         // Sideways the force turns with the slip: d f_y / d u_y = -mu N / |u|.
         assert!((j[(1, 1)] + 2.0 / 3e-3).abs() < 1e-3 && j[(0, 0)].abs() < 1e-3);
         // The force is minus the gradient of the dissipation.
         let u = Vector2::new(1e-3, -2e-3);
         let h = 1e-9;
-        let d = |u: Vector2<f64>| c.dissipation(Element::JmBox, 2.0, u, 1e-4);
-        let (f, _) = c.tangential(Element::JmBox, 2.0, u, 1e-4);
+        let d = |u: Vector2<f64>| c.dissipation(jm, 2.0, u, 1e-4);
+        let (f, _) = c.tangential(jm, 2.0, u, 1e-4);
         let gx = (d(u + Vector2::new(h, 0.0)) - d(u - Vector2::new(h, 0.0))) / (2.0 * h);
         assert!((gx + f.x).abs() < 1e-5, "{gx} vs {}", f.x);
     }

@@ -118,8 +118,9 @@ pub fn medium(name: &str) -> Option<Medium> {
 }
 
 /// Granular ground by 2D-RFT on horizontal plate elements: each contact point stands for
-/// an area of the body's bottom (a CM's bottom corner a quarter of its bottom face, a JM
-/// box end half its box's bottom).
+/// an area A of the body's bottom, carried by its [`Element`] from the formation the run
+/// uses (a CM's bottom corner a quarter of its bottom face, a JM box end half its box's
+/// bottom), so one medium fits every morphology.
 ///
 /// Support: the loading branch of vertical intrusion, N = zeta alpha_z(0, pi/2) A d, a
 /// spring of stiffness zeta alpha_z(0, pi/2) A (plus the inertial mode's contact damping,
@@ -133,10 +134,6 @@ pub fn medium(name: &str) -> Option<Medium> {
 pub struct Granular {
     /// The medium's scale zeta, N/m^3.
     pub zeta: f64,
-    /// Area a CM bottom corner stands for, m^2.
-    pub cm_area: f64,
-    /// Area a JM box end stands for, m^2.
-    pub jm_area: f64,
     /// Contact damping per point (inertial mode), N s/m.
     pub damping: f64,
     /// The medium's name for reports.
@@ -151,25 +148,9 @@ impl Granular {
         alpha_x(0.0, 0.0) / alpha_z(0.0, FRAC_PI_2)
     }
 
-    /// The areas a CM bottom corner (a quarter of the bottom face) and a JM box end (half
-    /// the box's bottom, its length by its height) stand for on morphology `m`, m^2.
-    pub fn areas(m: &wormesh_core::formation::Morphology) -> (f64, f64) {
-        (
-            0.25 * m.cm_size * m.cm_size,
-            0.5 * m.jm_length * m.jm_height,
-        )
-    }
-
-    /// The area element `e` stands for, m^2.
-    pub fn area(&self, e: Element) -> f64 {
-        match e {
-            Element::CmBottom => self.cm_area,
-            Element::JmBox => self.jm_area,
-        }
-    }
-
+    /// The support's stiffness at element `e`, zeta alpha_z(0, pi/2) A, N/m.
     fn stiffness(&self, e: Element) -> f64 {
-        self.zeta * alpha_z(0.0, FRAC_PI_2) * self.area(e)
+        self.zeta * alpha_z(0.0, FRAC_PI_2) * e.area
     }
 }
 
@@ -212,22 +193,5 @@ impl ContactModel for Granular {
 
     fn slip_scale(&self, eps: f64, vertical_speed: f64) -> f64 {
         (eps * eps + vertical_speed * vertical_speed).sqrt()
-    }
-
-    fn mismatch(&self, m: &wormesh_core::formation::Morphology) -> Option<String> {
-        let (cm, jm) = Granular::areas(m);
-        let off = |a: f64, b: f64| (a - b).abs() > 1e-9 * b;
-        (off(cm, self.cm_area) || off(jm, self.jm_area)).then(|| {
-            format!(
-                "granular ground whose elements are sized for {:.1} cm^2 CM corners and \
-                 {:.1} cm^2 JM box ends (the default morphology), not this formation's \
-                 {:.1} and {:.1} cm^2: resistive force theory on another morphology is \
-                 not supported yet",
-                self.cm_area * 1e4,
-                self.jm_area * 1e4,
-                cm * 1e4,
-                jm * 1e4
-            )
-        })
     }
 }

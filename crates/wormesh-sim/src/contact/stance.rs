@@ -1,7 +1,7 @@
 //! How the mesh stands on the ground: the vertical balance (height, roll, pitch) of the
 //! body on its compliant contacts, a minimum of the potential energy.
 
-use super::Element;
+use super::{Element, ElementKind};
 use crate::terrain::Terrain;
 use nalgebra::{Matrix3, Rotation3, Vector3};
 
@@ -281,7 +281,16 @@ pub fn stand_with_rates(
         iterations += 1;
         if (g[0] - weight).abs() < 1e-300 {
             // Nothing touches: lower the body until it does.
-            let k = law.normal_stiffness(Element::CmBottom, 0.0);
+            // A CM corner's stiffness for every point (the first point's when none is).
+            let e = body
+                .elements
+                .iter()
+                .find(|e| e.kind == ElementKind::CmBottom)
+                .or(body.elements.first());
+            let k = e.map_or(0.0, |&e| law.normal_stiffness(e, 0.0));
+            if k <= 0.0 {
+                return None;
+            }
             u[0] -= weight / (k * points.len() as f64) + 1e-4;
             (v0, g) = pot.value_gradient(&u);
             continue;
@@ -373,7 +382,7 @@ mod tests {
                 )
             })
             .collect();
-        let elements = vec![Element::CmBottom; pts.len()];
+        let elements = vec![Element::cm_bottom(&Default::default()); pts.len()];
         let body = ContactBody {
             mass: 20.0 / GRAVITY,
             points: &pts,
@@ -412,7 +421,7 @@ mod tests {
             .iter()
             .map(|&(x, y)| Vector3::new(0.1 * x, 0.1 * y, -0.04))
             .collect();
-        let elements = [Element::CmBottom; 4];
+        let elements = [Element::cm_bottom(&Default::default()); 4];
         let body = ContactBody {
             mass: 2.0,
             points: &pts,

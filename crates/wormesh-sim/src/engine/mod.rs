@@ -123,16 +123,6 @@ impl EngineConfig {
         terrain: &'a Terrain,
     ) -> Result<Box<dyn Engine + 'a>, SimError> {
         self.check(formation)?;
-        if let Some(why) = terrain.contact().mismatch(&formation.morphology) {
-            return Err(SimError::Config {
-                field: "terrain".into(),
-                value: terrain.name(),
-                allowed: format!(
-                    "ground that fits formation `{}`; this is {why}",
-                    formation.name
-                ),
-            });
-        }
         Ok(match self {
             Self::QuasiStatic(c) => Box::new(shape::QuasiStatic::new(formation, terrain, c)),
             Self::Inertial(c) => Box::new(shape::Inertial::new(formation, terrain, c)),

@@ -330,8 +330,8 @@ impl TerrainSpec {
         }
     }
 
-    /// The granular contact law: the medium's zeta (the preset's, or `zeta_n_per_cm3`),
-    /// its elements sized for the default morphology (80 mm CMs, 70 x 50 mm JM boxes).
+    /// The granular contact law: the medium's zeta (the preset's, or `zeta_n_per_cm3`);
+    /// the elements' areas come with them from the formation the run uses.
     fn granular(&self, damping: f64) -> Result<Granular, SpecError> {
         let names: Vec<&str> = rft::MEDIA.iter().map(|m| m.name).collect();
         let preset = match self.medium.as_deref() {
@@ -355,11 +355,8 @@ impl TerrainSpec {
                 ))
             }
         };
-        let (cm_area, jm_area) = Granular::areas(&wormesh_core::formation::Morphology::default());
         Ok(Granular {
             zeta,
-            cm_area,
-            jm_area,
             damping,
             medium: preset.map_or("custom medium", |p| p.name),
         })

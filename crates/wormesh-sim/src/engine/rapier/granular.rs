@@ -100,7 +100,7 @@ impl ForceGround {
         let m = &formation.morphology;
         let h = 0.5 * m.cm_size;
         let corners = [(-h, -h), (h, -h), (h, h), (-h, h)]
-            .map(|(x, y)| (Element::CmBottom, Vector::new(x, y, -h)));
+            .map(|(x, y)| (Element::cm_bottom(m), Vector::new(x, y, -h)));
         let mut bodies: Vec<Body> = mesh
             .cms
             .iter()
@@ -117,7 +117,7 @@ impl ForceGround {
                 // middle); its end at the face is -d e.
                 let d = if end == 0 { unit } else { -unit };
                 let local = -d * e - Vector::Z * (0.5 * m.jm_height);
-                bodies.push(Body::new(handle, vec![(Element::JmBox, local)]));
+                bodies.push(Body::new(handle, vec![(Element::jm_box(m), local)]));
             }
         }
         Self {

@@ -27,11 +27,11 @@ pub enum Owner {
 }
 
 impl Owner {
-    /// The kind of surface element the point stands for.
-    pub fn element(self) -> Element {
+    /// The surface element the point stands for on morphology `m` (its area from `m`).
+    pub fn element(self, m: &wormesh_core::formation::Morphology) -> Element {
         match self {
-            Self::Cm(_) => Element::CmBottom,
-            Self::Jm(_) => Element::JmBox,
+            Self::Cm(_) => Element::cm_bottom(m),
+            Self::Jm(_) => Element::jm_box(m),
         }
     }
 }
@@ -87,7 +87,10 @@ impl Layout {
             owners.extend([Owner::Jm(k); 2]);
         }
         Self {
-            elements: owners.iter().map(|o| o.element()).collect(),
+            elements: owners
+                .iter()
+                .map(|o| o.element(&formation.morphology))
+                .collect(),
             owners,
             n_cms: formation.cells().len(),
             n_jms: formation.jms().len(),
@@ -868,7 +871,9 @@ mod tests {
         // ends in another.
         for owner in [Owner::Cm(0), Owner::Jm(0)] {
             let z: Vec<f64> = (0..mid.points.len())
-                .filter(|&i| models.layout.owners[i].element() == owner.element())
+                .filter(|&i| {
+                    models.layout.owners[i].element(&f.morphology) == owner.element(&f.morphology)
+                })
                 .map(|i| mid.points[i].z)
                 .collect();
             assert!(z.iter().all(|v| (v - z[0]).abs() < 1e-9), "{z:?}");
