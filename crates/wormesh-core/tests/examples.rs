@@ -75,6 +75,7 @@ const TERRAINS: &[&str] = &[
     "poppy-seeds.toml",
     "glass-beads.toml",
     "grippy-mask.toml",
+    "sand-patch.toml",
 ];
 
 /// Friction patch masks (PNG images named by a terrain file's `[[patch]] mask`).
@@ -218,6 +219,20 @@ fn terrain_examples_have_known_fields_with_finite_values() {
                                 };
                                 let x = v.as_float().or(v.as_integer().map(|i| i as f64));
                                 assert!(x.is_some_and(|x| x >= lo && x <= hi), "{file}: {k} = {v}");
+                            }
+                            "medium" => {
+                                // A preset's name (wormesh-sim's contact::rft::MEDIA) or a
+                                // table of medium and zeta_n_per_cm3.
+                                let ok = match v {
+                                    toml::Value::String(m) => {
+                                        matches!(m.as_str(), "poppy_seeds" | "glass_beads")
+                                    }
+                                    toml::Value::Table(t) => {
+                                        t.keys().all(|k| k == "medium" || k == "zeta_n_per_cm3")
+                                    }
+                                    _ => false,
+                                };
+                                assert!(ok, "{file}: patch medium {v}");
                             }
                             other => panic!("{file}: unknown patch field `{other}`"),
                         }

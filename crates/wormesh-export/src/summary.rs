@@ -194,8 +194,14 @@ pub struct TerrainRecord {
 /// A friction patch as it was run, SI.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PatchRecord {
-    /// Its Coulomb coefficient.
+    /// Its Coulomb coefficient (a granular patch: its medium's drag ratio).
     pub friction: f64,
+    /// A granular patch's medium's name (None: a rigid Coulomb patch).
+    #[serde(default)]
+    pub medium: Option<String>,
+    /// A granular patch's RFT scale zeta, N/m^3.
+    #[serde(default)]
+    pub zeta_n_per_m3: Option<f64>,
     /// X_g range, m: the rectangle, or the mask's extent.
     pub x_m: [f64; 2],
     /// Y_g range, m.
@@ -230,6 +236,8 @@ impl TerrainRecord {
                 .iter()
                 .map(|p| PatchRecord {
                     friction: p.friction,
+                    medium: p.medium.as_ref().map(|g| g.medium.to_string()),
+                    zeta_n_per_m3: p.medium.as_ref().map(|g| g.zeta),
                     x_m: p.x,
                     y_m: p.y,
                     mask: p.mask.as_ref().map(|m| m.name().to_string()),

@@ -178,10 +178,30 @@ pub fn terrain_line(terrain: &Terrain) -> String {
         }
         (None, None, None) => format!("flat ground, {mu}"),
     };
-    match terrain.patches().len() {
+    let media = terrain
+        .patches()
+        .iter()
+        .filter(|p| p.medium.is_some())
+        .count();
+    let rigid = terrain.patches().len() - media;
+    let mut line = match rigid {
         0 => format!("terrain: {ground}"),
         1 => format!("terrain: {ground}, a friction patch"),
         n => format!("terrain: {ground}, {n} friction patches"),
+    };
+    match media {
+        0 => {}
+        1 => line.push_str(", a granular patch"),
+        n => line.push_str(&format!(", {n} granular patches")),
+    }
+    line
+}
+
+/// How patch `p` is labelled on the ground: its coefficient, or its medium and zeta.
+fn patch_label(p: &wormesh_sim::terrain::FrictionPatch) -> String {
+    match &p.medium {
+        Some(g) => format!("{} (ζ = {} N/cm³)", g.medium, num(g.zeta * 1e-6)),
+        None => format!("μ = {}", num(p.friction)),
     }
 }
 
@@ -232,7 +252,12 @@ pub fn ground_layer(
         .iter()
         .enumerate()
         .map(|(k, p)| {
-            let mu = num(p.friction);
+            let label = patch_label(p);
+            let what = if p.medium.is_some() {
+                "granular"
+            } else {
+                "friction"
+            };
             let (area, from) = match &p.mask {
                 None => (
                     PatchArea::Rect {
@@ -249,15 +274,15 @@ pub fn ground_layer(
                 ),
             };
             let legend = if k < LEGEND_PATCHES || count == LEGEND_PATCHES + 1 {
-                format!("friction patch {}: μ = {mu} (ground {base}){from}", k + 1)
+                format!("{what} patch {}: {label} (ground {base}){from}", k + 1)
             } else if k == LEGEND_PATCHES {
-                format!("{} more friction patches", count - LEGEND_PATCHES)
+                format!("{} more patches", count - LEGEND_PATCHES)
             } else {
                 String::new()
             };
             PatchShade {
                 area,
-                label: format!("μ = {mu}"),
+                label,
                 legend,
             }
         })
@@ -655,6 +680,50 @@ mod tests {
                 .contains("flat ground, μ = 0.3, a friction patch"),
             "{}",
             l.subtitle
+        );
+    }
+
+    #[test]
+    fn a_granular_patch_is_tinted_and_named_by_its_medium() {
+        // Poppy seeds X_g 15..200 mm on a floor of mu = 0.5, and a rigid patch listed after.
+        let t = TerrainSpec::from_toml(
+            "[[patch]]\nx_mm = [15, 200]\ny_mm = [-400, 400]\nmedium = \"poppy_seeds\"\n\
+             [[patch]]\nx_mm = [-400, -300]\ny_mm = [-400, 400]\nfriction = 0.8",
+        )
+        .unwrap()
+        .build()
+        .unwrap();
+        let (plot, layout, px, w) = rendered("medium", &t, 0.0);
+        assert!(tinted(&around(&plot, &layout, &px, w, (27.5, 29.4))));
+        let Plot::Lines(l) = &plot else { panic!() };
+        let g = l.ground.as_ref().unwrap();
+        assert_eq!(g.patches[0].label, "poppy_seeds (ζ = 0.4 N/cm³)");
+        assert_eq!(g.patches[1].label, "μ = 0.8");
+        let texts: Vec<&str> = layout.panels[0]
+            .legend
+            .items
+            .iter()
+            .map(|i| i.text.as_str())
+            .collect();
+        assert!(
+            texts
+                .iter()
+                .any(|t| t.contains("granular patch 1: poppy_seeds (ζ = 0.4 N/cm³) (ground 0.5)")),
+            "{texts:?}"
+        );
+        assert!(
+            l.subtitle
+                .contains("flat ground, μ = 0.5, a friction patch, a granular patch"),
+            "{}",
+            l.subtitle
+        );
+        // The summary records the patch's medium.
+        let r = crate::summary::TerrainRecord::of(&t);
+        assert_eq!(r.patches[0].medium.as_deref(), Some("poppy_seeds"));
+        assert_eq!(r.patches[0].zeta_n_per_m3, Some(0.4e6));
+        assert_eq!(
+            (r.patches[1].medium.as_deref(), r.patches[1].friction),
+            (None, 0.8)
         );
     }
 

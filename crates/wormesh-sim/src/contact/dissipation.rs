@@ -7,7 +7,7 @@ use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
 
 /// One loaded contact of the friction balance.
 #[derive(Debug, Clone, Copy)]
-pub struct FrictionContact {
+pub struct FrictionContact<'a> {
     /// Friction load mu N, N.
     pub load: f64,
     /// Horizontal offset from the centre of mass (world axes), m.
@@ -18,9 +18,11 @@ pub struct FrictionContact {
     pub element: Element,
     /// Vertical velocity of the point, m/s (the granular drag falls with it).
     pub vertical: f64,
+    /// The contact law where the point is (the terrain's at its position).
+    pub law: &'a dyn ContactModel,
 }
 
-impl FrictionContact {
+impl FrictionContact<'_> {
     /// The point's slip for the body twist `nu` = (V_X, V_Y, omega), m/s.
     pub fn slip(&self, nu: &Vector3<f64>) -> Vector2<f64> {
         Vector2::new(nu[0] - nu[2] * self.lever.y, nu[1] + nu[2] * self.lever.x) + self.drift
@@ -70,7 +72,6 @@ pub struct Momentum {
 /// non-smooth |u| is regularised at a slip scale eps taken down to `eps_min` m/s,
 /// warm-started from `guess`.
 pub fn min_dissipation(
-    law: &dyn ContactModel,
     contacts: &[FrictionContact],
     load: Vector3<f64>,
     momentum: Option<&Momentum>,
@@ -93,11 +94,11 @@ pub fn min_dissipation(
         loaded
             .iter()
             .map(|c| {
-                law.dissipation(
+                c.law.dissipation(
                     c.element,
                     c.load,
                     c.slip(nu),
-                    law.slip_scale(eps, c.vertical),
+                    c.law.slip_scale(eps, c.vertical),
                 )
             })
             .sum::<f64>()
@@ -115,11 +116,11 @@ pub fn min_dissipation(
                     hess += Matrix3::from_diagonal(&k.metric);
                 }
                 for c in &loaded {
-                    let (force, jacobian) = law.tangential(
+                    let (force, jacobian) = c.law.tangential(
                         c.element,
                         c.load,
                         c.slip(&nu),
-                        law.slip_scale(eps, c.vertical),
+                        c.law.slip_scale(eps, c.vertical),
                     );
                     // dD/du = -force, d2D/du2 = -jacobian; d u / d nu = [[1, 0, -r_y],
                     // [0, 1, r_x]].
@@ -202,11 +203,16 @@ mod tests {
     use super::*;
     use crate::contact::Coulomb;
 
+    const LAW: Coulomb = Coulomb {
+        stiffness: 2e4,
+        damping: 0.0,
+    };
+
     fn contacts(
         loads: &[f64],
         levers: &[(f64, f64)],
         drifts: &[(f64, f64)],
-    ) -> Vec<FrictionContact> {
+    ) -> Vec<FrictionContact<'static>> {
         (0..loads.len())
             .map(|i| FrictionContact {
                 load: loads[i],
@@ -214,6 +220,7 @@ mod tests {
                 drift: Vector2::new(drifts[i].0, drifts[i].1),
                 element: Element::cm_bottom(&Default::default()),
                 vertical: 0.0,
+                law: &LAW,
             })
             .collect()
     }
@@ -221,17 +228,12 @@ mod tests {
     #[test]
     fn friction_balance_of_a_pivot_and_of_symmetric_drifts() {
         // Two equal contacts drifting in opposite directions along x: the body stays.
-        let law = Coulomb {
-            stiffness: 2e4,
-            damping: 0.0,
-        };
         let c = contacts(
             &[1.0, 1.0],
             &[(0.0, 0.1), (0.0, -0.1)],
             &[(0.01, 0.0), (-0.01, 0.0)],
         );
-        let (nu, _) =
-            min_dissipation(&law, &c, Vector3::zeros(), None, Vector3::zeros(), 1e-12).unwrap();
+        let (nu, _) = min_dissipation(&c, Vector3::zeros(), None, Vector3::zeros(), 1e-12).unwrap();
         // Opposite drifts at +-y: a pure rotation cancels both exactly (omega = 0.1).
         assert!(
             nu[0].abs() < 1e-9 && nu[1].abs() < 1e-9 && (nu[2] - 0.1).abs() < 1e-6,
@@ -243,8 +245,7 @@ mod tests {
             &[(0.0, 0.0), (0.1, 0.0), (-0.1, 0.0)],
             &[(0.002, 0.0), (0.0, 0.0), (0.0, 0.0)],
         );
-        let (nu, _) =
-            min_dissipation(&law, &c, Vector3::zeros(), None, Vector3::zeros(), 1e-12).unwrap();
+        let (nu, _) = min_dissipation(&c, Vector3::zeros(), None, Vector3::zeros(), 1e-12).unwrap();
         assert!((nu[0] + 0.002).abs() < 1e-9 && nu[1].abs() < 1e-9, "{nu}");
     }
 }

@@ -1,7 +1,7 @@
 //! How the mesh stands on the ground: the vertical balance (height, roll, pitch) of the
 //! body on its compliant contacts, a minimum of the potential energy.
 
-use super::{Element, ElementKind};
+use super::{ContactModel, Element, ElementKind};
 use crate::terrain::Terrain;
 use nalgebra::{Matrix3, Rotation3, Vector3};
 
@@ -141,30 +141,45 @@ impl Rows {
 }
 
 impl Potential<'_> {
+    /// The ground position (x, y) m of the point at body offset `p`.
+    fn at(&self, rows: &Rows, p: &Vector3<f64>) -> (f64, f64) {
+        (
+            self.x + rows.r[(0, 0)] * p.x + rows.r[(0, 1)] * p.y + rows.r[(0, 2)] * p.z,
+            self.y + rows.r[(1, 0)] * p.x + rows.r[(1, 1)] * p.y + rows.r[(1, 2)] * p.z,
+        )
+    }
+
     /// Penetration of the point at body offset `p` for stance height `z`, m.
     fn depth(&self, rows: &Rows, p: &Vector3<f64>, z: f64) -> f64 {
         let ground = match self.plane {
             Some(h) => h,
             None => {
-                let (x, y) = (
-                    rows.r[(0, 0)] * p.x + rows.r[(0, 1)] * p.y + rows.r[(0, 2)] * p.z,
-                    rows.r[(1, 0)] * p.x + rows.r[(1, 1)] * p.y + rows.r[(1, 2)] * p.z,
-                );
-                self.terrain.height(self.x + x, self.y + y)
+                let (x, y) = self.at(rows, p);
+                self.terrain.height(x, y)
             }
         };
         ground - (z + rows.height(p))
     }
 
+    /// The contact law under the point at body offset `p` (the terrain's one law when it
+    /// is the same everywhere).
+    fn law(&self, rows: &Rows, p: &Vector3<f64>) -> &dyn ContactModel {
+        if self.terrain.uniform_contact() {
+            return self.terrain.contact();
+        }
+        let (x, y) = self.at(rows, p);
+        self.terrain.contact_at(x, y)
+    }
+
     /// The value and the gradient.
     fn value_gradient(&self, u: &Vector3<f64>) -> (f64, Vector3<f64>) {
-        let law = self.terrain.contact();
         let rows = Rows::new(self.theta, u);
         let mut v = self.weight * u[0];
         let mut g = Vector3::new(self.weight, 0.0, 0.0);
         for (p, &e) in self.body.points.iter().zip(self.body.elements) {
             let d = self.depth(&rows, p, u[0]);
             if d > 0.0 {
+                let law = self.law(&rows, p);
                 v += law.normal_energy(e, d);
                 g -= rows.lever(p) * law.normal_force(e, d, 0.0);
             }
@@ -175,7 +190,6 @@ impl Potential<'_> {
     /// The gradient's partial derivative in time for contact point rates `rates` (body
     /// frame).
     fn gradient_rate(&self, u: &Vector3<f64>, rates: &[Vector3<f64>]) -> Vector3<f64> {
-        let law = self.terrain.contact();
         let rows = Rows::new(self.theta, u);
         let mut gt = Vector3::zeros();
         for ((p, &e), v) in self.body.points.iter().zip(self.body.elements).zip(rates) {
@@ -183,6 +197,7 @@ impl Potential<'_> {
             if d <= 0.0 {
                 continue;
             }
+            let law = self.law(&rows, p);
             let d_dot = -rows.height(v);
             let a_dot = Vector3::new(0.0, rows.d_roll.dot(v), rows.d_pitch.dot(v));
             gt -= rows.lever(p) * (law.normal_stiffness(e, d) * d_dot)
@@ -194,7 +209,6 @@ impl Potential<'_> {
     /// The Hessian: sum k a a^T - sum N d2(o_z)/du2 over penetrating points (k the
     /// contact stiffness, N the normal force).
     fn hessian(&self, u: &Vector3<f64>) -> Matrix3<f64> {
-        let law = self.terrain.contact();
         let rows = Rows::new(self.theta, u);
         let [rr, rp, pp] = orientation_second_derivatives(self.theta, u[1], u[2]);
         let (rr, rp, pp) = (rr.row(2), rp.row(2), pp.row(2));
@@ -205,6 +219,7 @@ impl Potential<'_> {
                 continue;
             }
             let a = rows.lever(p);
+            let law = self.law(&rows, p);
             let k = law.normal_stiffness(e, d);
             let n = law.normal_force(e, d, 0.0);
             let (hrr, hrp, hpp) = ((rr * p)[0], (rp * p)[0], (pp * p)[0]);
@@ -329,9 +344,10 @@ pub fn stand_with_rates(
     // (bilinear heights are continuous, their slopes are not), and a stance at a kink has
     // no zero gradient for Newton's method to reach: there the balance is taken to
     // KINK_TOLERANCE of the weight.
-    let residual = match terrain.ground().height_field() {
-        Some(_) => KINK_TOLERANCE,
-        None => 1e-9,
+    // So too where the contact law changes at a patch's edge (the stiffness steps there).
+    let residual = match (terrain.ground().height_field(), terrain.uniform_contact()) {
+        (None, true) => 1e-9,
+        _ => KINK_TOLERANCE,
     };
     let balanced = g.norm() <= residual * weight;
     if !balanced || !u.iter().all(|v| v.is_finite()) {
@@ -355,7 +371,9 @@ pub fn stand_with_rates(
     for (p, &e) in points.iter().zip(body.elements) {
         let o = rows.r * p;
         let depth = pot.depth(&rows, p, u[0]);
-        stance.normals.push(law.normal_force(e, depth, 0.0));
+        stance
+            .normals
+            .push(pot.law(&rows, p).normal_force(e, depth, 0.0));
         stance.max_depth = stance.max_depth.max(depth);
         stance.depths.push(depth);
         stance.offsets.push(o);

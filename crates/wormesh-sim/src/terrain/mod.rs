@@ -13,7 +13,8 @@ pub use heightfield::HeightField;
 pub use mask::PatchMask;
 pub use spec::TerrainSpec;
 
-use crate::contact::ContactModel;
+use crate::contact::rft::Granular;
+use crate::contact::{ContactModel, Coulomb};
 use nalgebra::Vector3;
 use std::fmt::Debug;
 use wormesh_core::GRAVITY;
@@ -66,18 +67,22 @@ pub struct Slope {
     pub uphill: f64,
 }
 
-/// A region of the ground with its own friction coefficient: a rectangle, or the cells
-/// of a mask ([`PatchMask`]) within it.
+/// A region of the ground with its own friction coefficient, or its own granular medium:
+/// a rectangle, or the cells of a mask ([`PatchMask`]) within it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FrictionPatch {
     /// X_g range, m (from, to): the rectangle, or the mask's extent.
     pub x: [f64; 2],
     /// Y_g range, m (from, to).
     pub y: [f64; 2],
-    /// Coulomb coefficient on it.
+    /// Coulomb coefficient on it; on a medium patch the medium's drag ratio
+    /// ([`Granular::drag_ratio`]).
     pub friction: f64,
     /// The cells of the rectangle that belong (None: all of it).
     pub mask: Option<PatchMask>,
+    /// The granular medium of the patch (resistive force theory), None for a rigid
+    /// Coulomb patch.
+    pub medium: Option<Granular>,
 }
 
 impl FrictionPatch {
@@ -100,6 +105,11 @@ pub struct Terrain {
     slip_scale: f64,
     slope: Option<Slope>,
     patches: Vec<FrictionPatch>,
+    /// The contact law of rigid patches on a granular base (None: the base's law).
+    slab: Option<Coulomb>,
+    /// Whether the contact law depends on position (medium patches, or rigid patches on
+    /// a granular base).
+    varies: bool,
     label: Option<String>,
     kind: String,
     medium: Option<(String, f64)>,
@@ -121,6 +131,8 @@ impl Terrain {
             slip_scale,
             slope: None,
             patches: Vec::new(),
+            slab: None,
+            varies: false,
             label: None,
             kind: String::new(),
             medium: None,
@@ -169,9 +181,86 @@ impl Terrain {
     }
 
     /// The same ground with friction `patches` over its coefficient (where patches
-    /// overlap, the last one listed).
+    /// overlap, the last one listed); a patch with a medium brings its own contact law
+    /// (resistive force theory) and its drag ratio.
     pub fn with_patches(self, patches: Vec<FrictionPatch>) -> Self {
-        Self { patches, ..self }
+        let varies = patches.iter().any(|p| p.medium.is_some())
+            || (self.slab.is_some() && !patches.is_empty());
+        Self {
+            patches,
+            varies,
+            ..self
+        }
+    }
+
+    /// The same ground whose rigid (friction) patches take contact law `slab`: on a
+    /// granular base, a rigid slab's spring-damper (set before [`Terrain::with_patches`]).
+    pub fn with_slab(self, slab: Coulomb) -> Self {
+        Self {
+            slab: Some(slab),
+            ..self
+        }
+    }
+
+    /// The last patch holding (x, y), if any.
+    fn patch_at(&self, x: f64, y: f64) -> Option<&FrictionPatch> {
+        self.patches.iter().rev().find(|p| p.contains(x, y))
+    }
+
+    /// The contact law at (x, y): the last patch's holding the point (its medium's, or a
+    /// rigid patch's: the slab's on a granular base, else the base's), else the base's.
+    pub fn contact_at(&self, x: f64, y: f64) -> &dyn ContactModel {
+        if !self.varies {
+            return self.contact.as_ref();
+        }
+        match self.patch_at(x, y) {
+            Some(FrictionPatch {
+                medium: Some(g), ..
+            }) => g,
+            Some(_) => match &self.slab {
+                Some(c) => c,
+                None => self.contact.as_ref(),
+            },
+            None => self.contact.as_ref(),
+        }
+    }
+
+    /// Whether the contact law is the same everywhere ([`Terrain::contact`]).
+    pub fn uniform_contact(&self) -> bool {
+        !self.varies
+    }
+
+    /// Whether the ground is granular (resistive force theory) at (x, y).
+    pub fn granular_at(&self, x: f64, y: f64) -> bool {
+        self.contact_at(x, y).linear_spring().is_none()
+    }
+
+    /// Every contact law the ground has: the base's, then each medium patch's and the
+    /// rigid patches' slab (if any).
+    pub fn laws(&self) -> Vec<&dyn ContactModel> {
+        let mut laws: Vec<&dyn ContactModel> = vec![self.contact.as_ref()];
+        if let Some(c) = &self.slab {
+            if self.patches.iter().any(|p| p.medium.is_none()) {
+                laws.push(c);
+            }
+        }
+        for p in &self.patches {
+            if let Some(g) = &p.medium {
+                laws.push(g);
+            }
+        }
+        laws
+    }
+
+    /// The rigid contact's spring-damper (stiffness N/m, damping N s/m), where the ground
+    /// has rigid contact anywhere: the base's, or on a granular base its rigid patches'.
+    pub fn rigid_spring(&self) -> Option<(f64, f64)> {
+        self.laws().iter().find_map(|l| l.linear_spring())
+    }
+
+    /// Whether the ground is granular anywhere (the base or a patch).
+    pub fn has_medium(&self) -> bool {
+        self.laws().iter().any(|l| l.linear_spring().is_none())
     }
 
     /// The friction patches.
@@ -215,13 +304,31 @@ impl Terrain {
             n if n == self.patches.len() => " from masks".into(),
             n => format!(" ({n} from masks)"),
         };
-        match self.patches.len() {
+        let media: Vec<&str> = self
+            .patches
+            .iter()
+            .filter_map(|p| p.medium.as_ref().map(|g| g.medium))
+            .collect();
+        let rigid = self.patches.len() - media.len();
+        let mut name = match rigid {
             0 => name,
             n => format!(
                 "{name}, {n} friction patch{}{of_masks}",
                 if n == 1 { "" } else { "es" }
             ),
+        };
+        if !media.is_empty() {
+            let mut kinds = media.clone();
+            kinds.sort_unstable();
+            kinds.dedup();
+            name = format!(
+                "{name}, {} granular patch{} ({})",
+                media.len(),
+                if media.len() == 1 { "" } else { "es" },
+                kinds.join(", ")
+            );
         }
+        name
     }
 
     fn ground_name(&self) -> String {
@@ -264,11 +371,7 @@ impl Terrain {
     /// Friction coefficient at (x, y): the last patch holding the point, else the
     /// ground's.
     pub fn friction(&self, x: f64, y: f64) -> f64 {
-        self.patches
-            .iter()
-            .rev()
-            .find(|p| p.contains(x, y))
-            .map_or(self.friction, |p| p.friction)
+        self.patch_at(x, y).map_or(self.friction, |p| p.friction)
     }
 
     /// The friction coefficient outside every patch.

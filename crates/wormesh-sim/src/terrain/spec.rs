@@ -76,6 +76,104 @@ pub struct TerrainSpec {
     pub slip_scale_mm_s: Option<f64>,
 }
 
+/// The media presets' names.
+fn medium_names() -> Vec<&'static str> {
+    rft::MEDIA.iter().map(|m| m.name).collect()
+}
+
+/// The granular law of preset `medium` or scale `zeta` N/cm^3 (zeta wins), contact
+/// damping `damping` N s/m; `field` names the fields in errors.
+fn granular_law(
+    medium: Option<&str>,
+    zeta: Option<f64>,
+    damping: f64,
+    field: &dyn Fn(&str) -> String,
+) -> Result<Granular, SpecError> {
+    let names = medium_names();
+    let preset =
+        match medium {
+            Some(name) => Some(rft::medium(name).ok_or_else(|| {
+                SpecError::unknown("granular medium", field("medium"), name, &names)
+            })?),
+            None => None,
+        };
+    let zeta = match (zeta, preset) {
+        (Some(z), _) => check_range(&field("zeta_n_per_cm3"), z, 0.01, 100.0, "N/cm^3")? * 1e6,
+        (None, Some(m)) => m.zeta,
+        (None, None) => {
+            return Err(SpecError::invalid(
+                field("medium"),
+                "missing",
+                format!(
+                    "a medium ({}) or zeta_n_per_cm3 in [0.01, 100] (kind = \"granular\")",
+                    names.join(", ")
+                ),
+            ))
+        }
+    };
+    Ok(Granular {
+        zeta,
+        damping,
+        medium: preset.map_or("custom medium", |p| p.name),
+    })
+}
+
+/// A patch's `medium`: a preset's name or a table of `medium` and `zeta_n_per_cm3`, as
+/// `kind = "granular"` takes them (`field` names the patch's fields in errors).
+fn patch_medium(
+    value: &toml::Value,
+    damping: f64,
+    field: &dyn Fn(&str) -> String,
+) -> Result<Granular, SpecError> {
+    let allowed = || {
+        format!(
+            "a medium preset's name ({}) or a table with medium and/or zeta_n_per_cm3 \
+             (as kind = \"granular\" takes)",
+            medium_names().join(", ")
+        )
+    };
+    match value {
+        toml::Value::String(name) => granular_law(Some(name), None, damping, field),
+        toml::Value::Table(t) => {
+            let mut name = None;
+            let mut zeta = None;
+            for (key, v) in t {
+                let at = field(&format!("medium.{key}"));
+                match (key.as_str(), v) {
+                    ("medium", toml::Value::String(n)) => name = Some(n.as_str()),
+                    ("zeta_n_per_cm3", toml::Value::Float(z)) => zeta = Some(*z),
+                    ("zeta_n_per_cm3", toml::Value::Integer(z)) => zeta = Some(*z as f64),
+                    ("medium", other) => {
+                        return Err(SpecError::invalid(at, other.to_string(), allowed()))
+                    }
+                    ("zeta_n_per_cm3", other) => {
+                        return Err(SpecError::invalid(
+                            at,
+                            other.to_string(),
+                            "a number in [0.01, 100] (N/cm^3)",
+                        ))
+                    }
+                    (other, _) => {
+                        return Err(SpecError::invalid(
+                            field("medium"),
+                            format!("unknown field `{other}`"),
+                            "a table of medium and zeta_n_per_cm3",
+                        ))
+                    }
+                }
+            }
+            granular_law(name, zeta, damping, &|f: &str| {
+                field(&format!("medium.{f}"))
+            })
+        }
+        other => Err(SpecError::invalid(
+            field("medium"),
+            other.to_string(),
+            allowed(),
+        )),
+    }
+}
+
 /// Most friction patches.
 pub const MAX_PATCHES: usize = 1000;
 
@@ -96,8 +194,12 @@ pub struct PatchSpec {
     /// A mask's lower left corner (the bottom image row's first pixel's outer corner),
     /// mm [default: the mask centred on the origin].
     pub origin_mm: Option<[f64; 2]>,
-    /// Coulomb coefficient on it.
-    pub friction: f64,
+    /// Coulomb coefficient on it (a rigid patch; not with `medium`).
+    pub friction: Option<f64>,
+    /// A granular medium on it (not with `friction`): a preset's name (`medium =
+    /// "poppy_seeds"`) or the table `kind = "granular"` takes (`medium = { medium =
+    /// "glass_beads" }`, `medium = { zeta_n_per_cm3 = 0.6 }`).
+    pub medium: Option<toml::Value>,
 }
 
 /// Largest mask or height field cell, mm.
@@ -110,8 +212,9 @@ pub const MAX_FILE_BYTES: u64 = 64 << 20;
 
 impl TerrainSpec {
     /// The friction patches, checked: finite ranges from low to high, coefficients in
-    /// [0.001, 10], at most [`MAX_PATCHES`].
-    fn patches(&self) -> Result<Vec<FrictionPatch>, SpecError> {
+    /// [0.001, 10] or a granular medium (contact damping `damping` N s/m), at most
+    /// [`MAX_PATCHES`].
+    fn patches(&self, damping: f64) -> Result<Vec<FrictionPatch>, SpecError> {
         let specs = self.patch.as_deref().unwrap_or_default();
         if specs.len() > MAX_PATCHES {
             return Err(SpecError::invalid(
@@ -125,7 +228,32 @@ impl TerrainSpec {
             .enumerate()
             .map(|(k, p)| {
                 let field = |name: &str| format!("patch {}: {name}", k + 1);
-                let friction = check_range(&field("friction"), p.friction, 1e-3, 10.0, "")?;
+                let (friction, medium) = match (p.friction, &p.medium) {
+                    (Some(f), None) => (check_range(&field("friction"), f, 1e-3, 10.0, "")?, None),
+                    (None, Some(m)) => {
+                        let law = patch_medium(m, damping, &field)?;
+                        (Granular::drag_ratio(), Some(law))
+                    }
+                    (Some(_), Some(_)) => {
+                        return Err(SpecError::invalid(
+                            field("friction"),
+                            "given with medium",
+                            "one of friction (a rigid patch's Coulomb coefficient) or medium \
+                             (a granular patch), not both",
+                        ))
+                    }
+                    (None, None) => {
+                        return Err(SpecError::invalid(
+                            field("friction"),
+                            "missing",
+                            format!(
+                                "friction in [0.001, 10] (a rigid patch) or medium ({} or a \
+                                 table with medium or zeta_n_per_cm3: a granular patch)",
+                                medium_names().join(", ")
+                            ),
+                        ))
+                    }
+                };
                 match (&p.mask, p.x_mm, p.y_mm) {
                     (None, Some(x), Some(y)) => {
                         for (axis, r) in [("x_mm", x), ("y_mm", y)] {
@@ -154,6 +282,7 @@ impl TerrainSpec {
                             y: [y[0] * 1e-3, y[1] * 1e-3],
                             friction,
                             mask: None,
+                            medium,
                         })
                     }
                     (Some(file), None, None) => {
@@ -164,6 +293,7 @@ impl TerrainSpec {
                             y,
                             friction,
                             mask: Some(mask),
+                            medium,
                         })
                     }
                     (Some(_), _, _) => Err(SpecError::invalid(
@@ -333,33 +463,12 @@ impl TerrainSpec {
     /// The granular contact law: the medium's zeta (the preset's, or `zeta_n_per_cm3`);
     /// the elements' areas come with them from the formation the run uses.
     fn granular(&self, damping: f64) -> Result<Granular, SpecError> {
-        let names: Vec<&str> = rft::MEDIA.iter().map(|m| m.name).collect();
-        let preset = match self.medium.as_deref() {
-            Some(name) => Some(
-                rft::medium(name)
-                    .ok_or_else(|| SpecError::unknown("granular medium", "medium", name, &names))?,
-            ),
-            None => None,
-        };
-        let zeta = match (self.zeta_n_per_cm3, preset) {
-            (Some(z), _) => check_range("zeta_n_per_cm3", z, 0.01, 100.0, "N/cm^3")? * 1e6,
-            (None, Some(m)) => m.zeta,
-            (None, None) => {
-                return Err(SpecError::invalid(
-                    "medium",
-                    "missing",
-                    format!(
-                        "a medium ({}) or zeta_n_per_cm3 in [0.01, 100] (kind = \"granular\")",
-                        names.join(", ")
-                    ),
-                ))
-            }
-        };
-        Ok(Granular {
-            zeta,
+        granular_law(
+            self.medium.as_deref(),
+            self.zeta_n_per_cm3,
             damping,
-            medium: preset.map_or("custom medium", |p| p.name),
-        })
+            &|f: &str| f.to_string(),
+        )
     }
 
     /// Parses a terrain spec from TOML text.
@@ -378,7 +487,7 @@ impl TerrainSpec {
             return Err(SpecError::unknown("terrain kind", "kind", kind, &KINDS));
         }
         const NOT_GRANULAR: &[&str] = &["flat", "slope", "heightfield", "gravel"];
-        let fields: [(&str, bool, &[&str]); 15] = [
+        let fields: [(&str, bool, &[&str]); 13] = [
             ("medium", self.medium.is_some(), &["granular"]),
             (
                 "zeta_n_per_cm3",
@@ -386,12 +495,6 @@ impl TerrainSpec {
                 &["granular"],
             ),
             ("friction", self.friction.is_some(), NOT_GRANULAR),
-            (
-                "stiffness_n_per_mm",
-                self.stiffness_n_per_mm.is_some(),
-                NOT_GRANULAR,
-            ),
-            ("patch", self.patch.is_some(), NOT_GRANULAR),
             (
                 "height_scale_mm",
                 self.height_scale_mm.is_some(),
@@ -417,6 +520,36 @@ impl TerrainSpec {
                     field,
                     format!("given with kind = \"{kind}\""),
                     format!("only with kind = \"{}\"", kinds.join("\" or \"")),
+                ));
+            }
+        }
+        let rigid_patches = self
+            .patch
+            .as_deref()
+            .unwrap_or_default()
+            .iter()
+            .any(|p| p.medium.is_none());
+        if kind == "granular" && self.stiffness_n_per_mm.is_some() && !rigid_patches {
+            return Err(SpecError::invalid(
+                "stiffness_n_per_mm",
+                "given with kind = \"granular\" and no friction patch",
+                "only with kind = \"flat\", \"slope\", \"heightfield\" or \"gravel\", or on \
+                 granular ground for its friction patches (rigid slabs)",
+            ));
+        }
+        if let Some(k) = self
+            .patch
+            .as_deref()
+            .unwrap_or_default()
+            .iter()
+            .position(|p| p.medium.is_some())
+        {
+            if !["flat", "granular"].contains(&kind) {
+                return Err(SpecError::invalid(
+                    format!("patch {}: medium", k + 1),
+                    format!("given with kind = \"{kind}\""),
+                    "a granular patch only on level ground, kind = \"flat\" or \"granular\" \
+                     (resistive force theory on a slope or a height field is not modelled)",
                 ));
             }
         }
@@ -478,26 +611,21 @@ impl TerrainSpec {
             100.0,
             "mm/s",
         )?;
-        if kind == "granular" {
+        let rigid = Coulomb {
+            stiffness: stiffness * 1e3,
+            damping,
+        };
+        let terrain = if kind == "granular" {
             let law = self.granular(damping)?;
-            return Ok(
-                Terrain::new(ground, Granular::drag_ratio(), Box::new(law), slip * 1e-3)
-                    .named(law.name())
-                    .with_medium(law.medium, law.zeta)
-                    .of_kind(kind),
-            );
-        }
-        let terrain = Terrain::new(
-            ground,
-            friction,
-            Box::new(Coulomb {
-                stiffness: stiffness * 1e3,
-                damping,
-            }),
-            slip * 1e-3,
-        )
-        .of_kind(kind);
-        let patches = self.patches()?;
+            Terrain::new(ground, Granular::drag_ratio(), Box::new(law), slip * 1e-3)
+                .named(law.name())
+                .with_medium(law.medium, law.zeta)
+                .with_slab(rigid)
+                .of_kind(kind)
+        } else {
+            Terrain::new(ground, friction, Box::new(rigid), slip * 1e-3).of_kind(kind)
+        };
+        let patches = self.patches(damping)?;
         let terrain = terrain.with_patches(patches);
         Ok(match slope {
             Some(s) => terrain.on_slope(s),

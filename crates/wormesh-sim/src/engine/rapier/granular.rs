@@ -135,7 +135,12 @@ impl ForceGround {
     /// of mass, I_min the body's smallest principal inertia): the limit of the
     /// symplectic Euler step the solver takes.
     pub fn stable_substep(&self, world: &PhysicsWorld, terrain: &Terrain) -> f64 {
-        let law = terrain.contact();
+        // The stiffest of the ground's media (the base's or a patch's).
+        let media: Vec<_> = terrain
+            .laws()
+            .into_iter()
+            .filter(|l| l.linear_spring().is_none())
+            .collect();
         let mut omega2: f64 = 0.0;
         for b in &self.bodies {
             let body = &world.bodies[b.handle];
@@ -147,7 +152,10 @@ impl ForceGround {
                 .points
                 .iter()
                 .map(|&(e, p)| {
-                    let k = law.normal_stiffness(e, 0.0);
+                    let k = media
+                        .iter()
+                        .map(|l| l.normal_stiffness(e, 0.0))
+                        .fold(0.0, f64::max);
                     let o = (p - com).length_squared();
                     k * (1.0 / body.mass() + o / i_min)
                 })
@@ -165,7 +173,6 @@ impl ForceGround {
     /// now, its velocity-dependent part implicit (see the module's notes). Forces persist
     /// in rapier until reset: each body's are reset first.
     pub fn apply(&mut self, world: &mut PhysicsWorld, terrain: &Terrain, h: f64) {
-        let law = terrain.contact();
         let eps = terrain.slip_scale();
         let gravity = v3(world.gravity);
         self.contacts.clear();
@@ -203,6 +210,11 @@ impl ForceGround {
                 let p = v3(at);
                 let depth = terrain.height(p.x, p.y) - p.z;
                 if depth <= 0.0 {
+                    continue;
+                }
+                // Only over granular ground: rigid contact carries the rest.
+                let law = terrain.contact_at(p.x, p.y);
+                if law.linear_spring().is_some() {
                     continue;
                 }
                 let vel = v3(body.velocity_at_point(at));

@@ -15,7 +15,9 @@ use rapier3d_f64::prelude::*;
 /// module's contact manifold with the ground the terrain's friction at its contact
 /// points (their mean: rapier holds one coefficient per manifold, so a CM that straddles
 /// a patch's edge gets the average of its corners, where the shape engine gives each
-/// corner its own).
+/// corner its own), and drops the contact points that lie over granular ground (a
+/// medium patch, or a granular base outside its rigid patches), where resistive force
+/// theory acts at the elements instead.
 pub(super) struct PatchFriction<'a> {
     /// The terrain whose friction the contacts take.
     pub terrain: &'a Terrain,
@@ -26,6 +28,11 @@ impl PhysicsHooks for PatchFriction<'_> {
         let ModifiableContacts::Rigid(manifold) = &mut context.contacts else {
             return;
         };
+        let terrain = self.terrain;
+        manifold.solver_contacts.retain(|c| {
+            let p = 0.5 * (c.anchor1 + c.anchor2);
+            !terrain.granular_at(p.x, p.y)
+        });
         let points = manifold.solver_contacts.len();
         if points == 0 {
             return;

@@ -198,7 +198,10 @@ impl<'a> Rapier<'a> {
         // Under patches the colliders carry the base coefficient and the contact hook
         // gives each contact the patch's.
         let friction = terrain.base_friction();
-        let spring = terrain.contact().linear_spring();
+        // The rigid contact's spring (None: granular everywhere); granular anywhere (the
+        // base or a patch) brings forces at the elements.
+        let spring = terrain.rigid_spring();
+        let granular = terrain.has_medium();
         // On a slope, the world is the slope's frame: ground z = 0, gravity leaning downhill.
         let g = terrain.gravity();
         let mut world = PhysicsWorld {
@@ -221,7 +224,8 @@ impl<'a> Rapier<'a> {
             let zeta = damping / (2.0 * (stiffness * per_point).sqrt());
             p.static_contact_softness =
                 SpringCoefficients::new(omega / std::f64::consts::TAU, zeta.max(0.05));
-        } else if terrain.ground().plane_height() != Some(0.0) {
+        }
+        if granular && terrain.ground().plane_height() != Some(0.0) {
             return Err(unsupported(
                 "level ground (z = 0) with a contact law that is no spring-damper (granular \
                  ground)",
@@ -235,10 +239,13 @@ impl<'a> Rapier<'a> {
             friction,
             config,
         );
-        // Without a spring-damper law (granular ground) the ground is forces at the
-        // elements: the ground collider touches nothing.
-        let forces = if spring.is_none() {
+        // Without a spring-damper law (granular ground everywhere) the ground collider
+        // touches nothing; granular ground anywhere is forces at the elements over it (the
+        // contact hook drops the rigid contacts there).
+        if spring.is_none() {
             world.colliders[mesh.ground].set_collision_groups(InteractionGroups::none());
+        }
+        let forces = if granular {
             let forces = granular::ForceGround::new(formation, &mesh);
             let stable = forces.stable_substep(&world, terrain);
             if config.substep > stable {
@@ -376,15 +383,20 @@ impl<'a> Rapier<'a> {
         slips: &mut Vec<f64>,
         cm_depths: &mut Vec<f64>,
     ) -> (f64, f64) {
-        if let Some(forces) = &self.forces {
-            return forces.stats(normals, slips, cm_depths);
+        // The elements' on granular ground, then the rigid contacts'.
+        let (mut depth, mut power) = match &self.forces {
+            Some(forces) => forces.stats(normals, slips, cm_depths),
+            None => {
+                normals.clear();
+                slips.clear();
+                cm_depths.clear();
+                cm_depths.resize(self.mesh.cms.len(), 0.0);
+                (0.0_f64, 0.0)
+            }
+        };
+        if self.terrain.rigid_spring().is_none() {
+            return (depth, power);
         }
-        normals.clear();
-        slips.clear();
-        cm_depths.clear();
-        cm_depths.resize(self.mesh.cms.len(), 0.0);
-        let mut depth: f64 = 0.0;
-        let mut power = 0.0;
         for pair in self.world.narrow_phase.contact_pairs_with(self.mesh.ground) {
             let PairContacts::Rigid(rc) = &pair.contacts else {
                 continue;
@@ -503,9 +515,16 @@ impl Engine for Rapier<'_> {
         self.drive(schedule, t, t + dt);
         if let Some(forces) = &mut self.forces {
             let h = self.world.integration_parameters.dt;
+            let hooks = ground::PatchFriction {
+                terrain: self.terrain,
+            };
             for _ in 0..self.substeps {
                 forces.apply(&mut self.world, self.terrain, h);
-                self.world.step();
+                if self.terrain.patches().is_empty() {
+                    self.world.step();
+                } else {
+                    self.world.step_with_events(&hooks, &());
+                }
             }
         } else if self.terrain.patches().is_empty() {
             self.world.step();

@@ -115,7 +115,6 @@ impl Engine for Inertial<'_> {
         models.eval(schedule, t, Part::Dynamics, sample);
         let sample: &BodySample = sample;
         let m = models.mass();
-        let law = terrain.contact();
         let eps = terrain.slip_scale();
         let r = self.q.to_rotation_matrix().into_inner();
         let inertia = r * sample.inertia * r.transpose();
@@ -145,6 +144,7 @@ impl Engine for Inertial<'_> {
                 continue;
             }
             depth_max = depth_max.max(depth);
+            let law = terrain.contact_at(pos.x, pos.y);
             let n = law.normal_force(e, depth, -vel.z);
             let mu = terrain.friction(pos.x, pos.y);
             let u = nalgebra::Vector2::new(vel.x, vel.y);

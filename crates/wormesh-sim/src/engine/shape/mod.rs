@@ -133,13 +133,13 @@ impl<'a> ShapeBody<'a> {
 /// The contacts of the quasi-static friction balance of stance `s`, with the points'
 /// drifts `drifts` (m/s) and the centre of mass at (x, y) m: their friction loads mu N,
 /// levers and drifts.
-fn friction_contacts(
-    terrain: &Terrain,
+fn friction_contacts<'a>(
+    terrain: &'a Terrain,
     body: &ContactBody,
     s: &Stance,
     drifts: &[Vector3<f64>],
     (x, y): (f64, f64),
-) -> Vec<FrictionContact> {
+) -> Vec<FrictionContact<'a>> {
     s.normals
         .iter()
         .zip(&s.offsets)
@@ -151,6 +151,7 @@ fn friction_contacts(
             drift: Vector2::new(d.x, d.y),
             element,
             vertical: d.z,
+            law: terrain.contact_at(x + o.x, y + o.y),
         })
         .collect()
 }

@@ -226,7 +226,6 @@ impl Engine for QuasiStatic<'_> {
             })?;
         let drifts = drift_velocities(&sample.points, &sample.point_rates, theta_mid, &s, &u_dot);
         let contacts = friction_contacts(terrain, &body, &s, &drifts, (x_mid, y_mid));
-        let law = terrain.contact();
         let pull = planar_pull(terrain, models.mass(), &s, (x_mid, y_mid));
         let holds: f64 = contacts.iter().map(|c| c.load).sum();
         if pull.xy().norm() > 0.0 && pull.xy().norm() >= holds {
@@ -256,15 +255,8 @@ impl Engine for QuasiStatic<'_> {
         } else {
             (None, None)
         };
-        let (nu, _) = min_dissipation(
-            law,
-            &contacts,
-            pull,
-            momentum.as_ref(),
-            self.twist,
-            self.eps_min,
-        )
-        .ok_or_else(|| SimError::unstable(t_mid, "no friction balance (no loaded contact)"))?;
+        let (nu, _) = min_dissipation(&contacts, pull, momentum.as_ref(), self.twist, self.eps_min)
+            .ok_or_else(|| SimError::unstable(t_mid, "no friction balance (no loaded contact)"))?;
         let slips: Vec<f64> = contacts.iter().map(|c| c.slip(&nu).norm()).collect();
         let power: f64 = contacts.iter().zip(&slips).map(|(c, s)| c.load * s).sum();
         let step_stats = StepStats::of(&s.normals, &slips, nu[0].hypot(nu[1]), s.max_depth)

@@ -114,17 +114,15 @@ fn friction_forces(
     (x, y): (f64, f64),
 ) -> Vec<Vector2<f64>> {
     let contacts = friction_contacts(terrain, body, s, drifts, (x, y));
-    let law = terrain.contact();
     let pull = planar_pull(terrain, body.mass, s, (x, y));
-    let Some((nu, _)) = min_dissipation(law, &contacts, pull, None, Vector3::zeros(), EPS_MIN)
-    else {
+    let Some((nu, _)) = min_dissipation(&contacts, pull, None, Vector3::zeros(), EPS_MIN) else {
         return vec![Vector2::zeros(); contacts.len()];
     };
     contacts
         .iter()
         .map(|c| {
             if c.load > 0.0 {
-                law.tangential(c.element, c.load, c.slip(&nu), EPS_MIN).0
+                c.law.tangential(c.element, c.load, c.slip(&nu), EPS_MIN).0
             } else {
                 Vector2::zeros()
             }
@@ -142,7 +140,6 @@ fn inertial_contacts(
     (c, rot, v, omega): (Vector3<f64>, Rotation3<f64>, Vector3<f64>, Vector3<f64>),
     out: &mut Scene,
 ) {
-    let law = terrain.contact();
     let eps = terrain.slip_scale();
     let plane = terrain.ground().plane_height().is_some();
     for ((p, pr), &e) in points.iter().zip(rates).zip(elements) {
@@ -153,6 +150,7 @@ fn inertial_contacts(
         if depth <= 0.0 {
             continue;
         }
+        let law = terrain.contact_at(pos.x, pos.y);
         let n = law.normal_force(e, depth, -vel.z);
         if n <= 0.0 {
             continue;
