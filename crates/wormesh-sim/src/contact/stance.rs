@@ -94,6 +94,9 @@ struct Potential<'a> {
     x: f64,
     y: f64,
     theta: f64,
+    /// Each point's contact law, where the terrain's depends on position (None: its one
+    /// law): fixed for one solve, from where the point lies at its start.
+    laws: Option<Vec<&'a dyn ContactModel>>,
 }
 
 /// The contact points of the body at one instant (body frame, origin at the centre of
@@ -140,7 +143,7 @@ impl Rows {
     }
 }
 
-impl Potential<'_> {
+impl<'a> Potential<'a> {
     /// The ground position (x, y) m of the point at body offset `p`.
     fn at(&self, rows: &Rows, p: &Vector3<f64>) -> (f64, f64) {
         (
@@ -161,14 +164,34 @@ impl Potential<'_> {
         ground - (z + rows.height(p))
     }
 
-    /// The contact law under the point at body offset `p` (the terrain's one law when it
-    /// is the same everywhere).
-    fn law(&self, rows: &Rows, p: &Vector3<f64>) -> &dyn ContactModel {
-        if self.terrain.uniform_contact() {
-            return self.terrain.contact();
+    /// The contact law of point `k` (the terrain's one law when it is the same
+    /// everywhere).
+    fn law(&self, k: usize) -> &dyn ContactModel {
+        match &self.laws {
+            Some(laws) => laws[k],
+            None => self.terrain.contact(),
         }
-        let (x, y) = self.at(rows, p);
-        self.terrain.contact_at(x, y)
+    }
+
+    /// Each point's law where the terrain's depends on position, from where the point
+    /// lies at stance `u`: fixed over one solve, so that the potential stays smooth in
+    /// the stance while a point near a patch's edge tilts across it (the tilt moves a
+    /// point sideways by its height times the tilt, well under a millimetre).
+    fn laws_at(&self, u: &Vector3<f64>) -> Option<Vec<&'a dyn ContactModel>> {
+        if self.terrain.uniform_contact() {
+            return None;
+        }
+        let rows = Rows::new(self.theta, u);
+        Some(
+            self.body
+                .points
+                .iter()
+                .map(|p| {
+                    let (x, y) = self.at(&rows, p);
+                    self.terrain.contact_at(x, y)
+                })
+                .collect(),
+        )
     }
 
     /// The value and the gradient.
@@ -176,10 +199,10 @@ impl Potential<'_> {
         let rows = Rows::new(self.theta, u);
         let mut v = self.weight * u[0];
         let mut g = Vector3::new(self.weight, 0.0, 0.0);
-        for (p, &e) in self.body.points.iter().zip(self.body.elements) {
+        for (k, (p, &e)) in self.body.points.iter().zip(self.body.elements).enumerate() {
             let d = self.depth(&rows, p, u[0]);
             if d > 0.0 {
-                let law = self.law(&rows, p);
+                let law = self.law(k);
                 v += law.normal_energy(e, d);
                 g -= rows.lever(p) * law.normal_force(e, d, 0.0);
             }
@@ -192,12 +215,19 @@ impl Potential<'_> {
     fn gradient_rate(&self, u: &Vector3<f64>, rates: &[Vector3<f64>]) -> Vector3<f64> {
         let rows = Rows::new(self.theta, u);
         let mut gt = Vector3::zeros();
-        for ((p, &e), v) in self.body.points.iter().zip(self.body.elements).zip(rates) {
+        for (k, ((p, &e), v)) in self
+            .body
+            .points
+            .iter()
+            .zip(self.body.elements)
+            .zip(rates)
+            .enumerate()
+        {
             let d = self.depth(&rows, p, u[0]);
             if d <= 0.0 {
                 continue;
             }
-            let law = self.law(&rows, p);
+            let law = self.law(k);
             let d_dot = -rows.height(v);
             let a_dot = Vector3::new(0.0, rows.d_roll.dot(v), rows.d_pitch.dot(v));
             gt -= rows.lever(p) * (law.normal_stiffness(e, d) * d_dot)
@@ -213,13 +243,13 @@ impl Potential<'_> {
         let [rr, rp, pp] = orientation_second_derivatives(self.theta, u[1], u[2]);
         let (rr, rp, pp) = (rr.row(2), rp.row(2), pp.row(2));
         let mut m = Matrix3::zeros();
-        for (p, &e) in self.body.points.iter().zip(self.body.elements) {
+        for (k, (p, &e)) in self.body.points.iter().zip(self.body.elements).enumerate() {
             let d = self.depth(&rows, p, u[0]);
             if d <= 0.0 {
                 continue;
             }
             let a = rows.lever(p);
-            let law = self.law(&rows, p);
+            let law = self.law(k);
             let k = law.normal_stiffness(e, d);
             let n = law.normal_force(e, d, 0.0);
             let (hrr, hrp, hpp) = ((rr * p)[0], (rp * p)[0], (pp * p)[0]);
@@ -269,7 +299,7 @@ pub fn stand_with_rates(
     // slope, whose pull along it the friction balance carries).
     let weight = -body.mass * terrain.gravity().z;
     let points = body.points;
-    let pot = Potential {
+    let mut pot = Potential {
         terrain,
         plane: terrain.ground().plane_height(),
         weight,
@@ -277,6 +307,7 @@ pub fn stand_with_rates(
         x,
         y,
         theta,
+        laws: None,
     };
     let mut u = match guess {
         Some((z, roll, pitch)) => Vector3::new(z, roll, pitch),
@@ -289,6 +320,8 @@ pub fn stand_with_rates(
             Vector3::new(-lowest, 0.0, 0.0)
         }
     };
+    pot.laws = pot.laws_at(&u);
+    let pot = pot;
     let tolerance = 1e-12 * weight;
     let mut iterations = 0;
     let (mut v0, mut g) = pot.value_gradient(&u);
@@ -368,12 +401,10 @@ pub fn stand_with_rates(
         iterations,
         ..Default::default()
     };
-    for (p, &e) in points.iter().zip(body.elements) {
+    for (k, (p, &e)) in points.iter().zip(body.elements).enumerate() {
         let o = rows.r * p;
         let depth = pot.depth(&rows, p, u[0]);
-        stance
-            .normals
-            .push(pot.law(&rows, p).normal_force(e, depth, 0.0));
+        stance.normals.push(pot.law(k).normal_force(e, depth, 0.0));
         stance.max_depth = stance.max_depth.max(depth);
         stance.depths.push(depth);
         stance.offsets.push(o);
@@ -414,6 +445,7 @@ mod tests {
             x: 0.0,
             y: 0.0,
             theta: 0.4,
+            laws: None,
         };
         let u = Vector3::new(0.0405, 0.01, -0.02);
         let h = 1e-7;
