@@ -155,8 +155,14 @@ pub fn terrain_line(terrain: &Terrain) -> String {
         terrain.slope(),
         terrain.ground().height_field(),
     ) {
-        (Some((medium, zeta)), _, _) => format!(
+        (Some((medium, zeta)), None, _) => format!(
             "granular ground, {medium} (ζ = {} N/cm³, RFT)",
+            num(zeta * 1e-6)
+        ),
+        (Some((medium, zeta)), Some(s), _) => format!(
+            "granular slope of {}°, uphill towards {}°, {medium} (ζ = {} N/cm³, RFT)",
+            num(s.angle.to_degrees()),
+            num(s.uphill.to_degrees()),
             num(zeta * 1e-6)
         ),
         (None, Some(s), _) => format!(

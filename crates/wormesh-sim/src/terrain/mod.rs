@@ -332,14 +332,21 @@ impl Terrain {
     }
 
     fn ground_name(&self) -> String {
+        // Degrees as written (no 29.999999999999996 from the round trip).
+        let deg = |r: f64| (r.to_degrees() * 1e9).round() / 1e9;
         if let Some(label) = &self.label {
-            return format!("{}, {label}", self.ground.name());
+            return match self.slope {
+                None => format!("{}, {label}", self.ground.name()),
+                Some(s) => format!(
+                    "slope of {} deg, uphill towards {} deg, {label}",
+                    deg(s.angle),
+                    deg(s.uphill)
+                ),
+            };
         }
         match self.slope {
             None => format!("{} (mu = {})", self.ground.name(), self.friction),
             Some(s) => {
-                // Degrees as written (no 29.999999999999996 from the round trip).
-                let deg = |r: f64| (r.to_degrees() * 1e9).round() / 1e9;
                 format!(
                     "slope of {} deg, uphill towards {} deg (mu = {})",
                     deg(s.angle),

@@ -488,11 +488,11 @@ impl TerrainSpec {
         }
         const NOT_GRANULAR: &[&str] = &["flat", "slope", "heightfield", "gravel"];
         let fields: [(&str, bool, &[&str]); 13] = [
-            ("medium", self.medium.is_some(), &["granular"]),
+            ("medium", self.medium.is_some(), &["granular", "slope"]),
             (
                 "zeta_n_per_cm3",
                 self.zeta_n_per_cm3.is_some(),
-                &["granular"],
+                &["granular", "slope"],
             ),
             ("friction", self.friction.is_some(), NOT_GRANULAR),
             (
@@ -529,10 +529,21 @@ impl TerrainSpec {
             .unwrap_or_default()
             .iter()
             .any(|p| p.medium.is_none());
-        if kind == "granular" && self.stiffness_n_per_mm.is_some() && !rigid_patches {
+        // A granular slope: a medium on kind = "slope".
+        let medium = kind == "granular"
+            || (kind == "slope" && (self.medium.is_some() || self.zeta_n_per_cm3.is_some()));
+        if medium && kind == "slope" && self.friction.is_some() {
+            return Err(SpecError::invalid(
+                "friction",
+                "given with a medium on kind = \"slope\"",
+                "a slope of Coulomb friction or of a granular medium (its drag is resistive \
+                 force theory's), not both",
+            ));
+        }
+        if medium && self.stiffness_n_per_mm.is_some() && !rigid_patches {
             return Err(SpecError::invalid(
                 "stiffness_n_per_mm",
-                "given with kind = \"granular\" and no friction patch",
+                format!("given with kind = \"{kind}\" of a granular medium and no friction patch"),
                 "only with kind = \"flat\", \"slope\", \"heightfield\" or \"gravel\", or on \
                  granular ground for its friction patches (rigid slabs)",
             ));
@@ -615,7 +626,7 @@ impl TerrainSpec {
             stiffness: stiffness * 1e3,
             damping,
         };
-        let terrain = if kind == "granular" {
+        let terrain = if medium {
             let law = self.granular(damping)?;
             Terrain::new(ground, Granular::drag_ratio(), Box::new(law), slip * 1e-3)
                 .named(law.name())
