@@ -26,8 +26,8 @@ pub struct TerrainSpec {
     /// spring-damper contacts; or `granular` (level ground of a granular medium,
     /// `medium` or `zeta_n_per_cm3`: resistive force theory, [`crate::contact::rft`]).
     pub kind: Option<String>,
-    /// Granular ground: a medium preset ([`crate::contact::rft::MEDIA`]: `poppy_seeds`,
-    /// `glass_beads`).
+    /// Granular ground (or a granular slope, with `kind = "slope"`): a medium preset
+    /// ([`crate::contact::rft::MEDIA`]: `poppy_seeds`, `glass_beads`).
     pub medium: Option<String>,
     /// Granular ground: the medium's RFT scale zeta (a horizontal plate's intrusion
     /// stress per unit depth), N/cm^3, in [0.01, 100]; overrides the preset's.
@@ -51,9 +51,11 @@ pub struct TerrainSpec {
     /// Gravel: side of the square it covers, centred on the origin, mm, in [100, 20000]
     /// (default 3000).
     pub size_mm: Option<f64>,
-    /// Friction patches, `[[patch]]` tables: a rectangle `x_mm = [from, to]`, `y_mm =
-    /// [from, to]`, or a PNG `mask` with `cell_mm` and `origin_mm`; and `friction` (at most
-    /// [`MAX_PATCHES`]; where they overlap, the last listed).
+    /// Patches, `[[patch]]` tables: a rectangle `x_mm = [from, to]`, `y_mm = [from,
+    /// to]`, or a PNG `mask` with `cell_mm` and `origin_mm`; and `friction` (a rigid
+    /// patch; on granular ground a slab) or `medium` (a granular patch, only on `flat`
+    /// or `granular` ground) (at most [`MAX_PATCHES`]; where they overlap, the last
+    /// listed).
     pub patch: Option<Vec<PatchSpec>>,
     /// Where `file` and the patches' masks are looked for (the terrain file's folder; set by
     /// its reader).
@@ -67,8 +69,8 @@ pub struct TerrainSpec {
     /// Coulomb friction coefficient (not with `granular`: its drag is resistive force
     /// theory's).
     pub friction: Option<f64>,
-    /// Contact stiffness per contact point, N/mm (not with `granular`: zeta times the
-    /// element's area).
+    /// Contact stiffness per contact point, N/mm (on granular ground only for its friction
+    /// patches, the rigid slabs: the medium's is zeta times the element's area).
     pub stiffness_n_per_mm: Option<f64>,
     /// Contact damping per contact point, N s/m.
     pub damping_n_s_per_m: Option<f64>,
