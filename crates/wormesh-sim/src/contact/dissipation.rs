@@ -7,7 +7,7 @@ use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
 
 /// One loaded contact of the friction balance.
 #[derive(Debug, Clone, Copy)]
-pub struct FrictionContact {
+pub struct FrictionContact<'a> {
     /// Friction load mu N, N.
     pub load: f64,
     /// Horizontal offset from the centre of mass (world axes), m.
@@ -18,9 +18,11 @@ pub struct FrictionContact {
     pub element: Element,
     /// Vertical velocity of the point, m/s (the granular drag falls with it).
     pub vertical: f64,
+    /// The contact law where the point is (the terrain's at its position).
+    pub law: &'a dyn ContactModel,
 }
 
-impl FrictionContact {
+impl FrictionContact<'_> {
     /// The point's slip for the body twist `nu` = (V_X, V_Y, omega), m/s.
     pub fn slip(&self, nu: &Vector3<f64>) -> Vector2<f64> {
         Vector2::new(nu[0] - nu[2] * self.lever.y, nu[1] + nu[2] * self.lever.x) + self.drift
@@ -70,7 +72,6 @@ pub struct Momentum {
 /// non-smooth |u| is regularised at a slip scale eps taken down to `eps_min` m/s,
 /// warm-started from `guess`.
 pub fn min_dissipation(
-    law: &dyn ContactModel,
     contacts: &[FrictionContact],
     load: Vector3<f64>,
     momentum: Option<&Momentum>,
@@ -93,11 +94,11 @@ pub fn min_dissipation(
         loaded
             .iter()
             .map(|c| {
-                law.dissipation(
+                c.law.dissipation(
                     c.element,
                     c.load,
                     c.slip(nu),
-                    law.slip_scale(eps, c.vertical),
+                    c.law.slip_scale(eps, c.vertical),
                 )
             })
             .sum::<f64>()
@@ -115,11 +116,11 @@ pub fn min_dissipation(
                     hess += Matrix3::from_diagonal(&k.metric);
                 }
                 for c in &loaded {
-                    let (force, jacobian) = law.tangential(
+                    let (force, jacobian) = c.law.tangential(
                         c.element,
                         c.load,
                         c.slip(&nu),
-                        law.slip_scale(eps, c.vertical),
+                        c.law.slip_scale(eps, c.vertical),
                     );
                     // dD/du = -force, d2D/du2 = -jacobian; d u / d nu = [[1, 0, -r_y],
                     // [0, 1, r_x]].
@@ -178,7 +179,6 @@ pub fn min_dissipation(
 /// balance ([`min_dissipation`] without momentum) has no minimum, its cost falling
 /// without bound along `nu`: the mesh slides. None for a zero or non-finite `nu`.
 pub fn holding_margin(
-    law: &dyn ContactModel,
     contacts: &[FrictionContact],
     load: Vector3<f64>,
     nu: Vector3<f64>,
@@ -194,7 +194,7 @@ pub fn holding_margin(
         .filter(|c| c.load > 0.0)
         .map(|c| {
             let slip = Vector2::new(d[0] - d[2] * c.lever.y, d[1] + d[2] * c.lever.x);
-            law.dissipation(c.element, c.load, slip, 0.0)
+            c.law.dissipation(c.element, c.load, slip, 0.0)
         })
         .sum();
     Some(held - load.dot(&d))
@@ -232,18 +232,24 @@ mod tests {
     use super::*;
     use crate::contact::Coulomb;
 
+    const LAW: Coulomb = Coulomb {
+        stiffness: 2e4,
+        damping: 0.0,
+    };
+
     fn contacts(
         loads: &[f64],
         levers: &[(f64, f64)],
         drifts: &[(f64, f64)],
-    ) -> Vec<FrictionContact> {
+    ) -> Vec<FrictionContact<'static>> {
         (0..loads.len())
             .map(|i| FrictionContact {
                 load: loads[i],
                 lever: Vector2::new(levers[i].0, levers[i].1),
                 drift: Vector2::new(drifts[i].0, drifts[i].1),
-                element: Element::CmBottom,
+                element: Element::cm_bottom(&Default::default()),
                 vertical: 0.0,
+                law: &LAW,
             })
             .collect()
     }
@@ -251,17 +257,12 @@ mod tests {
     #[test]
     fn friction_balance_of_a_pivot_and_of_symmetric_drifts() {
         // Two equal contacts drifting in opposite directions along x: the body stays.
-        let law = Coulomb {
-            stiffness: 2e4,
-            damping: 0.0,
-        };
         let c = contacts(
             &[1.0, 1.0],
             &[(0.0, 0.1), (0.0, -0.1)],
             &[(0.01, 0.0), (-0.01, 0.0)],
         );
-        let (nu, _) =
-            min_dissipation(&law, &c, Vector3::zeros(), None, Vector3::zeros(), 1e-12).unwrap();
+        let (nu, _) = min_dissipation(&c, Vector3::zeros(), None, Vector3::zeros(), 1e-12).unwrap();
         // Opposite drifts at +-y: a pure rotation cancels both exactly (omega = 0.1).
         assert!(
             nu[0].abs() < 1e-9 && nu[1].abs() < 1e-9 && (nu[2] - 0.1).abs() < 1e-6,
@@ -273,8 +274,7 @@ mod tests {
             &[(0.0, 0.0), (0.1, 0.0), (-0.1, 0.0)],
             &[(0.002, 0.0), (0.0, 0.0), (0.0, 0.0)],
         );
-        let (nu, _) =
-            min_dissipation(&law, &c, Vector3::zeros(), None, Vector3::zeros(), 1e-12).unwrap();
+        let (nu, _) = min_dissipation(&c, Vector3::zeros(), None, Vector3::zeros(), 1e-12).unwrap();
         assert!((nu[0] + 0.002).abs() < 1e-9 && nu[1].abs() < 1e-9, "{nu}");
     }
 
@@ -283,31 +283,27 @@ mod tests {
         // Two contacts 0.1 m either side of the centre, 1 N of friction load each: they
         // hold up to 2 N along X (margin 2 - F along +X), and a moment of at most
         // 2 x 0.1 N m about the vertical.
-        let law = Coulomb {
-            stiffness: 2e4,
-            damping: 0.0,
-        };
         let c = contacts(&[1.0, 1.0], &[(0.0, 0.1), (0.0, -0.1)], &[(0.0, 0.0); 2]);
         let along_x = Vector3::new(1.0, 0.0, 0.0);
         let held = Vector3::new(1.5, 0.0, 0.0);
-        let margin = holding_margin(&law, &c, held, along_x).unwrap();
+        let margin = holding_margin(&c, held, along_x).unwrap();
         assert!((margin - 0.5).abs() < 1e-12, "{margin}");
         // Held: the slow limit's balance is finite and its margin positive.
-        let (nu, _) = min_dissipation(&law, &c, held, None, Vector3::zeros(), 1e-9).unwrap();
+        let (nu, _) = min_dissipation(&c, held, None, Vector3::zeros(), 1e-9).unwrap();
         assert!(nu.norm() < 1e-6, "{nu}");
         // 2.5 N: the balance runs off along +X, and the margin there says so.
         let pushed = Vector3::new(2.5, 0.0, 0.0);
-        let (nu, _) = min_dissipation(&law, &c, pushed, None, Vector3::zeros(), 1e-9).unwrap();
-        let margin = holding_margin(&law, &c, pushed, nu).unwrap();
+        let (nu, _) = min_dissipation(&c, pushed, None, Vector3::zeros(), 1e-9).unwrap();
+        let margin = holding_margin(&c, pushed, nu).unwrap();
         assert!(margin < 0.0 && nu[0] > 1.0, "{nu}, margin {margin}");
         // A moment alone beyond 0.2 N m: the same.
         let twisted = Vector3::new(0.0, 0.0, 0.25);
         let spin = Vector3::new(0.0, 0.0, 1.0);
-        let margin = holding_margin(&law, &c, twisted, spin).unwrap();
+        let margin = holding_margin(&c, twisted, spin).unwrap();
         assert!((margin + 0.05).abs() < 1e-12, "{margin}");
         // No direction, no margin (a twist too large to square is still one).
-        assert!(holding_margin(&law, &c, pushed, Vector3::zeros()).is_none());
+        assert!(holding_margin(&c, pushed, Vector3::zeros()).is_none());
         let huge = Vector3::new(1e200, 0.0, 0.0);
-        assert!(holding_margin(&law, &c, pushed, huge).unwrap() < 0.0);
+        assert!(holding_margin(&c, pushed, huge).unwrap() < 0.0);
     }
 }

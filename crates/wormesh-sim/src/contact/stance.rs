@@ -1,7 +1,7 @@
 //! How the mesh stands on the ground: the vertical balance (height, roll, pitch) of the
 //! body on its compliant contacts, a minimum of the potential energy.
 
-use super::Element;
+use super::{ContactModel, Element, ElementKind};
 use crate::terrain::Terrain;
 use nalgebra::{Matrix3, Rotation3, Vector3};
 
@@ -102,6 +102,9 @@ struct Potential<'a> {
     x: f64,
     y: f64,
     theta: f64,
+    /// Each point's contact law, where the terrain's depends on position (None: its one
+    /// law): fixed for one solve, from where the point lies at its start.
+    laws: Option<Vec<&'a dyn ContactModel>>,
 }
 
 /// The contact points of the body at one instant (body frame, origin at the centre of
@@ -148,18 +151,23 @@ impl Rows {
     }
 }
 
-impl Potential<'_> {
+impl<'a> Potential<'a> {
+    /// The ground position (x, y) m of the point at body offset `p`.
+    fn at(&self, rows: &Rows, p: &Vector3<f64>) -> (f64, f64) {
+        (
+            self.x + rows.r[(0, 0)] * p.x + rows.r[(0, 1)] * p.y + rows.r[(0, 2)] * p.z,
+            self.y + rows.r[(1, 0)] * p.x + rows.r[(1, 1)] * p.y + rows.r[(1, 2)] * p.z,
+        )
+    }
+
     /// The ground's height under the point at body offset `p` for the stance's
     /// orientation, m.
     fn ground(&self, rows: &Rows, p: &Vector3<f64>) -> f64 {
         match self.plane {
             Some(h) => h,
             None => {
-                let (x, y) = (
-                    rows.r[(0, 0)] * p.x + rows.r[(0, 1)] * p.y + rows.r[(0, 2)] * p.z,
-                    rows.r[(1, 0)] * p.x + rows.r[(1, 1)] * p.y + rows.r[(1, 2)] * p.z,
-                );
-                self.terrain.height(self.x + x, self.y + y)
+                let (x, y) = self.at(rows, p);
+                self.terrain.height(x, y)
             }
         }
     }
@@ -177,15 +185,46 @@ impl Potential<'_> {
         ground - (z + rows.height(p))
     }
 
+    /// The contact law of point `k` (the terrain's one law when it is the same
+    /// everywhere).
+    fn law(&self, k: usize) -> &dyn ContactModel {
+        match &self.laws {
+            Some(laws) => laws[k],
+            None => self.terrain.contact(),
+        }
+    }
+
+    /// Each point's law where the terrain's depends on position, from where the point
+    /// lies at stance `u`: fixed over one solve, so that the potential stays smooth in
+    /// the stance while a point near a patch's edge tilts across it (the tilt moves a
+    /// point sideways by its height times the tilt, well under a millimetre).
+    fn laws_at(&self, u: &Vector3<f64>) -> Option<Vec<&'a dyn ContactModel>> {
+        if self.terrain.uniform_contact() {
+            return None;
+        }
+        let rows = Rows::new(self.theta, u);
+        Some(
+            self.body
+                .points
+                .iter()
+                .map(|p| {
+                    let (x, y) = self.at(&rows, p);
+                    self.terrain.contact_at(x, y)
+                })
+                .collect(),
+        )
+    }
+
     /// The value and the gradient, the ground held at `heights` (one a point, m).
     fn value_gradient(&self, u: &Vector3<f64>, heights: &[f64]) -> (f64, Vector3<f64>) {
-        let law = self.terrain.contact();
         let rows = Rows::new(self.theta, u);
         let mut v = self.weight * u[0];
         let mut g = Vector3::new(self.weight, 0.0, 0.0);
-        for ((p, &e), &h) in self.body.points.iter().zip(self.body.elements).zip(heights) {
+        let points = self.body.points.iter().zip(self.body.elements).zip(heights);
+        for (k, ((p, &e), &h)) in points.enumerate() {
             let d = Self::depth(&rows, p, u[0], h);
-            if d > 0.0 {
+           if d > 0.0 {
+                let law = self.law(k);
                 v += law.normal_energy(e, d);
                 g -= rows.lever(p) * law.normal_force(e, d, 0.0);
             }
@@ -201,15 +240,15 @@ impl Potential<'_> {
         heights: &[f64],
         rates: &[Vector3<f64>],
     ) -> Vector3<f64> {
-        let law = self.terrain.contact();
         let rows = Rows::new(self.theta, u);
         let mut gt = Vector3::zeros();
         let points = self.body.points.iter().zip(self.body.elements).zip(heights);
-        for (((p, &e), &h), v) in points.zip(rates) {
+        for (k, (((p, &e), &h), v)) in points.zip(rates).enumerate() {
             let d = Self::depth(&rows, p, u[0], h);
-            if d <= 0.0 {
+           if d <= 0.0 {
                 continue;
             }
+            let law = self.law(k);
             let d_dot = -rows.height(v);
             let a_dot = Vector3::new(0.0, rows.d_roll.dot(v), rows.d_pitch.dot(v));
             gt -= rows.lever(p) * (law.normal_stiffness(e, d) * d_dot)
@@ -221,17 +260,18 @@ impl Potential<'_> {
     /// The Hessian: sum k a a^T - sum N d2(o_z)/du2 over penetrating points (k the
     /// contact stiffness, N the normal force), the ground held at `heights`.
     fn hessian(&self, u: &Vector3<f64>, heights: &[f64]) -> Matrix3<f64> {
-        let law = self.terrain.contact();
-        let rows = Rows::new(self.theta, u);
+       let rows = Rows::new(self.theta, u);
         let [rr, rp, pp] = orientation_second_derivatives(self.theta, u[1], u[2]);
         let (rr, rp, pp) = (rr.row(2), rp.row(2), pp.row(2));
         let mut m = Matrix3::zeros();
-        for ((p, &e), &h) in self.body.points.iter().zip(self.body.elements).zip(heights) {
+        let points = self.body.points.iter().zip(self.body.elements).zip(heights);
+        for (k, ((p, &e), &h)) in points.enumerate() {
             let d = Self::depth(&rows, p, u[0], h);
-            if d <= 0.0 {
+           if d <= 0.0 {
                 continue;
             }
             let a = rows.lever(p);
+            let law = self.law(k);
             let k = law.normal_stiffness(e, d);
             let n = law.normal_force(e, d, 0.0);
             let (hrr, hrp, hpp) = ((rr * p)[0], (rp * p)[0], (pp * p)[0]);
@@ -282,7 +322,7 @@ pub fn stand_with_rates(
     // slope, whose pull along it the friction balance carries).
     let weight = -body.mass * terrain.gravity().z;
     let points = body.points;
-    let pot = Potential {
+    let mut pot = Potential {
         terrain,
         plane: terrain.ground().plane_height(),
         weight,
@@ -290,6 +330,7 @@ pub fn stand_with_rates(
         x,
         y,
         theta,
+        laws: None,
     };
     let mut u = match guess {
         Some((z, roll, pitch)) => Vector3::new(z, roll, pitch),
@@ -302,6 +343,8 @@ pub fn stand_with_rates(
             Vector3::new(-lowest, 0.0, 0.0)
         }
     };
+    pot.laws = pot.laws_at(&u);
+    let pot = pot;
     let tolerance = 1e-12 * weight;
     let mut iterations = 0;
     // The ground under each point where the current stance puts it.
@@ -312,7 +355,16 @@ pub fn stand_with_rates(
         iterations += 1;
         if (g[0] - weight).abs() < 1e-300 {
             // Nothing touches: lower the body until it does.
-            let k = law.normal_stiffness(Element::CmBottom, 0.0);
+            // A CM corner's stiffness for every point (the first point's when none is).
+            let e = body
+                .elements
+                .iter()
+                .find(|e| e.kind == ElementKind::CmBottom)
+                .or(body.elements.first());
+            let k = e.map_or(0.0, |&e| law.normal_stiffness(e, 0.0));
+            if k <= 0.0 {
+                return None;
+            }
             u[0] -= weight / (k * points.len() as f64) + 1e-4;
             pot.grounds(&u, &mut heights);
             (v0, g) = pot.value_gradient(&u, &heights);
@@ -354,8 +406,10 @@ pub fn stand_with_rates(
             break;
         }
     }
+    // With the laws fixed for the solve and the heights held per step, the balance is
+    // smooth in the stance on every ground (patch edges and cell edges included).
     let balanced = g.norm() <= BALANCE_TOLERANCE * weight;
-    if !balanced || !u.iter().all(|v| v.is_finite()) {
+   if !balanced || !u.iter().all(|v| v.is_finite()) {
         return None;
     }
     let u_dot = match rates {
@@ -373,11 +427,11 @@ pub fn stand_with_rates(
         iterations,
         ..Default::default()
     };
-    for ((p, &e), &h) in points.iter().zip(body.elements).zip(&heights) {
+    for (k, ((p, &e), &h)) in points.iter().zip(body.elements).zip(&heights).enumerate() {
         let o = rows.r * p;
         let depth = Potential::depth(&rows, p, u[0], h);
-        stance.normals.push(law.normal_force(e, depth, 0.0));
-        stance.max_depth = stance.max_depth.max(depth);
+        stance.normals.push(pot.law(k).normal_force(e, depth, 0.0));
+       stance.max_depth = stance.max_depth.max(depth);
         stance.depths.push(depth);
         stance.offsets.push(o);
     }
@@ -403,7 +457,7 @@ mod tests {
                 )
             })
             .collect();
-        let elements = vec![Element::CmBottom; pts.len()];
+        let elements = vec![Element::cm_bottom(&Default::default()); pts.len()];
         let body = ContactBody {
             mass: 20.0 / GRAVITY,
             points: &pts,
@@ -417,6 +471,7 @@ mod tests {
             x: 0.0,
             y: 0.0,
             theta: 0.4,
+            laws: None,
         };
         let u = Vector3::new(0.0405, 0.01, -0.02);
         let h = 1e-7;
@@ -445,7 +500,7 @@ mod tests {
             .iter()
             .map(|&(x, y)| Vector3::new(0.1 * x, 0.1 * y, -0.04))
             .collect();
-        let elements = [Element::CmBottom; 4];
+        let elements = [Element::cm_bottom(&Default::default()); 4];
         let body = ContactBody {
             mass: 2.0,
             points: &pts,

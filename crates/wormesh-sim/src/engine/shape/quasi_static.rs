@@ -233,7 +233,6 @@ impl Engine for QuasiStatic<'_> {
             })?;
         let drifts = drift_velocities(&sample.points, &sample.point_rates, theta_mid, &s, &u_dot);
         let contacts = friction_contacts(terrain, &body, &s, &drifts, (x_mid, y_mid));
-        let law = terrain.contact();
         let pull = planar_pull(terrain, models.mass(), &s, (x_mid, y_mid));
         let holds: f64 = contacts.iter().map(|c| c.load).sum();
         if pull.xy().norm() > 0.0 && pull.xy().norm() >= holds {
@@ -255,20 +254,13 @@ impl Engine for QuasiStatic<'_> {
         } else {
             (None, None)
         };
-        let (nu, _) = min_dissipation(
-            law,
-            &contacts,
-            pull,
-            momentum.as_ref(),
-            self.twist,
-            self.eps_min,
-        )
-        .ok_or_else(|| SimError::unstable(t_mid, "no friction balance (no loaded contact)"))?;
+        let (nu, _) = min_dissipation(&contacts, pull, momentum.as_ref(), self.twist, self.eps_min)
+            .ok_or_else(|| SimError::unstable(t_mid, "no friction balance (no loaded contact)"))?;
         // Without momentum a load beyond what friction holds has no balance: the twist
         // of least cost runs off without bound along a direction the friction gives
         // way to, which certifies the slide (a bounded balance has no such direction).
         if !self.momentum && pull != Vector3::zeros() {
-            if let Some(margin) = holding_margin(law, &contacts, pull, nu) {
+            if let Some(margin) = holding_margin(&contacts, pull, nu) {
                 if margin < 0.0 {
                     return Err(slide(t_mid, models, &s.normals, pull, holds, false));
                 }
