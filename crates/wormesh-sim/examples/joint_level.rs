@@ -6,8 +6,10 @@
 //! Solver studies (docs/simulation.md) through the environment: `WM_SUBSTEP` (s),
 //! `WM_ITERATIONS`, `WM_DT` (s), `WM_DAMPING` (N s/m), `WM_STIFFNESS` (N/mm),
 //! `WM_PASSIVE_DAMPING` (N m s/rad), `WM_SERVO_STIFFNESS` (N m/rad), `WM_SERVO_DAMPING`
-//! (N m s/rad), `WM_CYCLES`. It prints the chain ends' travel per cycle (Fig. 9b: the
-//! first and the last ends of the active chains) beside the velocities.
+//! (N m s/rad), `WM_CYCLES`; `WM_FORMATION` and `WM_TERRAIN`, TOML files read in place
+//! of the IMC and the flat default ground (`WM_DAMPING`, `WM_STIFFNESS` override the
+//! terrain file's). It prints the chain ends' travel per cycle (Fig. 9b: the first and
+//! the last ends of the active chains, and M12 and M32) beside the velocities.
 
 use wormesh_core::analysis::summarize;
 use wormesh_core::{Formation, Gait};
@@ -27,16 +29,23 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         Some("firmware") => Drive::Firmware,
         Some(other) => return Err(format!("drive `{other}`: allowed `servo` or `firmware`").into()),
     };
-    let imc = Formation::imc();
+    let imc = match std::env::var("WM_FORMATION") {
+        Ok(path) => Formation::from_toml(&std::fs::read_to_string(path)?)?,
+        Err(_) => Formation::imc(),
+    };
+    let terrain = match std::env::var("WM_TERRAIN") {
+        Ok(path) => TerrainSpec::from_toml(&std::fs::read_to_string(path)?)?,
+        Err(_) => TerrainSpec::default(),
+    };
     let mut spec = wormesh_core::gait::presets::spec("gait", name)?;
     for set in args.iter().skip(3) {
         spec.set(set)?;
     }
     let gait = Gait::resolve(&spec, &imc)?;
     let ground = TerrainSpec {
-        damping_n_s_per_m: env("WM_DAMPING"),
-        stiffness_n_per_mm: env("WM_STIFFNESS"),
-        ..TerrainSpec::default()
+        damping_n_s_per_m: env("WM_DAMPING").or(terrain.damping_n_s_per_m),
+        stiffness_n_per_mm: env("WM_STIFFNESS").or(terrain.stiffness_n_per_mm),
+        ..terrain
     }
     .build()?;
     let defaults = RapierConfig::default();
@@ -63,13 +72,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let j = sim.diagnostics().joints.unwrap_or_default();
     let [first, last] = s.chain_end_travel(&imc, active);
     println!(
-        "{name} ({}): v_x {:.3} mm/s, v_y {:.3} mm/s, heading {:.4} deg/cycle; chain ends {:.2} / {:.2} mm per cycle; tracking {:.3} deg RMS ({:.3} max); loop gap {:.4} mm RMS ({:.4} max); slip {:?}; {:.1}x real time",
+        "{name} ({}): v_x {:.3} mm/s, v_y {:.3} mm/s, heading {:.4} deg/cycle; chain ends {:.2} / {:.2} mm per cycle (M12 {:.2}, M32 {:.2}); tracking {:.3} deg RMS ({:.3} max); loop gap {:.4} mm RMS ({:.4} max); slip {:?}; {:.1}x real time",
         drive.name(),
         s.v_x * 1e3,
         s.v_y * 1e3,
         s.heading_per_cycle.to_degrees(),
         first * 1e3,
         last * 1e3,
+        s.travel("M12").unwrap_or(f64::NAN) * 1e3,
+        s.travel("M32").unwrap_or(f64::NAN) * 1e3,
         j.tracking_rms.to_degrees(),
         j.tracking_max.to_degrees(),
         j.loop_gap_rms * 1e3,
