@@ -21,7 +21,8 @@ same without Y_Pi), `random` (rapier: 120 combinations of every knob drawn with 
 `mechanism` (rapier without Y_Pi: w down to 0.125 pi, roll and yaw-hold stiffness,
 contact damping, friction, sigma = 1.5 pi), `servo` (rapier, servo stiffness and damping
 through the example), `push` (towards the paper's direction: yaw hold, roll, friction,
-mass split together), `inertial` (the shape engine's inertial mode), or `check:NAME=VALUE,...` (one run; NAME
+mass split together), `neighbours` (push's best and its neighbours, mirrored), `push2` (around the best
+neighbours), `final` (the last checks of the best), `inertial` (the shape engine's inertial mode), or `check:NAME=VALUE,...` (one run; NAME
 from the CSV's parameter columns). Rows already in the CSV are not run again, so an
 interrupted search resumes. Python standard library only.
 """
@@ -41,6 +42,7 @@ from concurrent.futures import ThreadPoolExecutor
 # Parameters and defaults (docs/specs.md; RapierConfig::default; TerrainSpec defaults).
 DEFAULTS = {
     "engine": "rapier",
+    "gait": "fig9a",
     "ypi_k": "off",  # Y_Pi stiffness, N m/rad, or off
     "ypi_c": 0.15,  # Y_Pi damping, N m s/rad
     "cm_kg": 0.45,
@@ -52,6 +54,7 @@ DEFAULTS = {
     "w_pi": 0.5,  # w / pi, rad/s
     "sigma_pi": 0.5,
     "substep": "",  # rapier's longest substep, s ("" = default 1/240)
+    "iters": "",  # rapier's Gauss-Seidel iterations per substep ("" = default 8)
     "servo_k": 300.0,  # N m/rad
     "servo_c": 3.0,  # N m s/rad
 }
@@ -123,10 +126,55 @@ def design(name):
         # Towards the paper's direction (a search, not a prediction): the knobs that moved
         # the curve that way in `factorial` and `mechanism` (a stiffer yaw hold, low
         # friction, light CMs), together.
-        for k, hold, roll, mu, m in itertools.product(
-            ["off", 50], [2.0, 5.0, 20.0], [0.5, 2.0, 8.0], [0.3, 0.4], ["default", "cm-light"]
+        # Each at sigma = 0.5 pi and its mirror image 1.5 pi (the solver's own asymmetry
+        # is the difference).
+        for k, hold, roll, mu, m, sig in itertools.product(
+            ["off", 50], [2.0, 5.0, 20.0], [0.5, 2.0, 8.0], [0.3, 0.4], ["default", "cm-light"],
+            [0.5, 1.5],
         ):
-            runs.append(dict(ypi_k=k, hold_k=hold, roll_k=roll, mu=mu, cm_kg=MASS[m][0], jm_kg=MASS[m][1]))
+            runs.append(
+                dict(ypi_k=k, hold_k=hold, roll_k=roll, mu=mu, cm_kg=MASS[m][0], jm_kg=MASS[m][1],
+                     sigma_pi=sig)
+            )
+    elif name == "neighbours":
+        # The best of `push` (light CMs, roll 8, yaw hold 2 N m/rad, mu = 0.4) and its
+        # neighbours, each mirrored; the solver's substep halved and doubled iterations
+        # are `check:` runs (see the doc).
+        best = dict(cm_kg=0.25, jm_kg=0.35, roll_k=8.0, hold_k=2.0, mu=0.4)
+        for sig in [0.5, 1.5]:
+            for key, values in [
+                ("hold_k", [1.0, 1.5, 2.0, 3.0]),
+                ("mu", [0.35, 0.4, 0.45, 0.5, 0.6]),
+                ("roll_k", [4.0, 16.0]),
+                ("w_pi", [0.25, 1.0]),
+                ("contact_c", [10.0, 160.0]),
+                ("ypi_k", [50, 20]),
+                ("cm_kg", [0.35]),
+                ("gait", ["fig9d"]),
+            ]:
+                for v in values:
+                    r = dict(best, sigma_pi=sig)
+                    r[key] = v
+                    if key == "cm_kg":
+                        r["jm_kg"] = round((6.45 - 9 * v) / 12, 4)
+                    runs.append(r)
+            runs.append(dict(best, sigma_pi=sig, substep=1 / 480.0 + 1e-9))
+            runs.append(dict(best, sigma_pi=sig, iters=16))
+    elif name == "push2":
+        # Around the best neighbours (yaw hold 1.5, mu 0.45-0.5), mirrored.
+        for hold, mu, roll, sig in itertools.product(
+            [1.25, 1.5, 1.75], [0.5, 0.6], [8.0, 16.0], [0.5, 1.5]
+        ):
+            runs.append(dict(cm_kg=0.25, jm_kg=0.35, roll_k=roll, hold_k=hold, mu=mu, sigma_pi=sig))
+    elif name == "final":
+        # The best with the yaw hold back at its default, with the neighbouring best hold
+        # at half the substep, and once through the example (servo 300 N m/rad all but
+        # exactly: the example's path, to compare with the CLI's).
+        best = dict(cm_kg=0.25, jm_kg=0.35, roll_k=8.0, hold_k=2.0, mu=0.4)
+        for sig in [0.5, 1.5]:
+            runs.append(dict(best, hold_k=0.5, sigma_pi=sig))
+            runs.append(dict(best, hold_k=1.5, sigma_pi=sig, substep=1 / 480.0 + 1e-9))
+        runs.append(dict(best, servo_k=300.000001))
     elif name == "servo":
         # Rapier, the servo's stiffness and damping (the joint_level example) with friction
         # and Y_Pi.
@@ -209,8 +257,10 @@ def simulate(run, args):
                 )
                 if run["substep"]:
                     env["WM_SUBSTEP"] = run["substep"]
+                if run["iters"]:
+                    env["WM_ITERATIONS"] = run["iters"]
                 p = subprocess.run(
-                    [args.example, "fig9a", "servo"] + sets,
+                    [args.example, run["gait"], "servo"] + sets,
                     env=env, capture_output=True, text=True, timeout=3600,
                 )
                 if p.returncode:
@@ -225,7 +275,7 @@ def simulate(run, args):
                 res["via"] = "example"
             else:
                 cmd = [
-                    args.bin, "simulate", "--gait", "fig9a", "--engine", run["engine"],
+                    args.bin, "simulate", "--gait", run["gait"], "--engine", run["engine"],
                     "--formation", form, "--terrain", terr, "--cycles", "5", "--json",
                     "--out", os.path.join(work, "run"), "--force",
                 ]
@@ -233,6 +283,8 @@ def simulate(run, args):
                     cmd += ["--set", s]
                 if run["substep"]:
                     cmd += ["--substep", run["substep"]]
+                if run["iters"]:
+                    cmd += ["--iterations", run["iters"]]
                 p = subprocess.run(cmd, capture_output=True, text=True, timeout=3600)
                 if p.returncode:
                     raise RuntimeError(p.stderr.strip().splitlines()[-1])
