@@ -22,7 +22,7 @@ same without Y_Pi), `random` (rapier: 120 combinations of every knob drawn with 
 contact damping, friction, sigma = 1.5 pi), `servo` (rapier, servo stiffness and damping
 through the example), `push` (towards the paper's direction: yaw hold, roll, friction,
 mass split together), `neighbours` (push's best and its neighbours, mirrored), `push2` (around the best
-neighbours), `final` (the last checks of the best), `inertial` (the shape engine's inertial mode), or `check:NAME=VALUE,...` (one run; NAME
+neighbours), `final` (the last checks of the best), `converge`, `converge2` (finer substeps), `inertial` (the shape engine's inertial mode), or `check:NAME=VALUE,...` (one run; NAME
 from the CSV's parameter columns). Rows already in the CSV are not run again, so an
 interrupted search resumes. Python standard library only.
 """
@@ -175,6 +175,27 @@ def design(name):
             runs.append(dict(best, hold_k=0.5, sigma_pi=sig))
             runs.append(dict(best, hold_k=1.5, sigma_pi=sig, substep=1 / 480.0 + 1e-9))
         runs.append(dict(best, servo_k=300.000001))
+    elif name == "converge":
+        # The solver's substep: the candidate and the defaults at finer substeps, mirrored.
+        best = dict(cm_kg=0.25, jm_kg=0.35, roll_k=8.0, hold_k=2.0, mu=0.4)
+        for sig in [0.5, 1.5]:
+            runs.append(dict(best, sigma_pi=sig, substep=1 / 960.0 + 1e-10))
+            runs.append(dict(best, hold_k=1.5, sigma_pi=sig, substep=1 / 960.0 + 1e-10))
+            runs.append(dict(sigma_pi=sig, substep=1 / 480.0 + 1e-9))
+            runs.append(dict(mu=0.8, sigma_pi=sig, substep=1 / 480.0 + 1e-9))
+            runs.append(dict(ypi_k=10, sigma_pi=sig, substep=1 / 480.0 + 1e-9))
+    elif name == "converge2":
+        # The main settings at the default substep, half and a quarter of it (and an
+        # eighth for the defaults and the candidate), mirrored.
+        best = dict(cm_kg=0.25, jm_kg=0.35, roll_k=8.0, hold_k=2.0, mu=0.4)
+        cases = [{}, dict(mu=0.3), dict(mu=0.8), dict(hold_k=0.1), dict(hold_k=2.0),
+                 dict(ypi_k=10), dict(ypi_k=50), dict(ypi_k=2)]
+        for sig in [0.5, 1.5]:
+            for sub in ["", 1 / 480.0 + 1e-9, 1 / 960.0 + 1e-10]:
+                for c in cases:
+                    runs.append(dict(c, sigma_pi=sig, substep=sub))
+            for c in [{}, best, dict(mu=0.3), dict(hold_k=2.0)]:
+                runs.append(dict(c, sigma_pi=sig, substep=1 / 1920.0 + 1e-11))
     elif name == "servo":
         # Rapier, the servo's stiffness and damping (the joint_level example) with friction
         # and Y_Pi.
