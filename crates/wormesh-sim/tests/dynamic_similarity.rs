@@ -32,7 +32,10 @@ fn travel(engine: &EngineConfig, preset: &str, w: f64, mu: f64) -> f64 {
         cycles: 3.0,
         dt: None,
     };
-    run_config(&gait, engine, run, terrain).0.travel("COM").unwrap()
+    run_config(&gait, engine, run, terrain)
+        .0
+        .travel("COM")
+        .unwrap()
 }
 
 fn relative(a: f64, b: f64) -> f64 {
@@ -46,7 +49,10 @@ fn the_slow_limit_moves_alike_on_any_friction_level() {
     for preset in ["pedal", "fig9a"] {
         let [a, b] = MU.map(|mu| travel(&engine, preset, W, mu));
         assert!(a > 1e-3, "{preset} moves: {a} m per cycle");
-        assert!(relative(b, a) < 1e-8, "{preset}: {b} against {a} m per cycle");
+        assert!(
+            relative(b, a) < 1e-8,
+            "{preset}: {b} against {a} m per cycle"
+        );
     }
 }
 

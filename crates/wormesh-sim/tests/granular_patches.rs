@@ -396,6 +396,22 @@ fn granular_patch_specs_name_what_is_wrong() {
     assert!((t.friction(0.2, 0.5) - 0.136).abs() < 1e-12);
 }
 
+/// The COM's mean speed, m/s, over the whole cycles of `path` (the COM's, one sample a
+/// step, `per_cycle` samples a cycle of `period` s) whose every sample has x in `x` m.
+fn speed_within(path: &[[f64; 2]], per_cycle: usize, period: f64, x: [f64; 2]) -> f64 {
+    let inside = |p: &[f64; 2]| p[0] > x[0] && p[0] < x[1];
+    let speeds: Vec<f64> = (0..path.len().saturating_sub(1) / per_cycle)
+        .map(|c| &path[c * per_cycle..=(c + 1) * per_cycle])
+        .filter(|cycle| cycle.iter().all(inside))
+        .map(|cycle| {
+            let (a, b) = (cycle[0], cycle[per_cycle]);
+            (b[0] - a[0]).hypot(b[1] - a[1]) / period
+        })
+        .collect();
+    assert!(speeds.len() >= 4, "{} cycles within {x:?}", speeds.len());
+    speeds.iter().sum::<f64>() / speeds.len() as f64
+}
+
 #[test]
 fn the_sand_patch_example_runs_and_slows_the_mesh_in_the_sand() {
     let path = concat!(
@@ -405,7 +421,39 @@ fn the_sand_patch_example_runs_and_slows_the_mesh_in_the_sand() {
     let text = std::fs::read_to_string(path).unwrap();
     let t = terrain(&text);
     assert!(t.name().contains("granular patch"), "{}", t.name());
-    // Starts on the floor: the first cycles sink as on the floor (under 1 mm).
-    let (_, deepest) = fig9a(&t, &EngineConfig::default(), 3.0);
-    assert!(deepest < 1e-3, "{deepest}");
+    // fig9a crosses the band (X_g -1.1 to -0.4 m) on the default engine.
+    let imc = Formation::imc();
+    let gait = Gait::preset("fig9a", &imc).unwrap();
+    let period = gait.period();
+    let run = RunConfig {
+        cycles: 50.0,
+        dt: None,
+    };
+    let engine = EngineConfig::default();
+    let mut sim = Simulation::new(&imc, Box::new(gait), &t, &engine, run).unwrap();
+    let per_cycle = (period / sim.dt()).round() as usize;
+    sim.run(|_| true).unwrap();
+    let com = sim.trajectory.path("COM").unwrap();
+    // Whole cycles with all of the mesh (0.2 m about its COM, CMs included) on the floor,
+    // and all of it in the sand: as fast as on the floor alone and on the sand alone.
+    let floor = speed_within(&com, per_cycle, period, [-0.4 + 0.25, 1.0]);
+    let sand = speed_within(&com, per_cycle, period, [-1.1 + 0.25, -0.4 - 0.25]);
+    let alone = |text: &str| {
+        let (s, _) = fig9a(&terrain(text), &engine, 3.0);
+        s.v_x.hypot(s.v_y)
+    };
+    let (on_floor, on_sand) = (
+        alone("friction = 0.5"),
+        alone("kind = \"granular\"\nmedium = \"poppy_seeds\""),
+    );
+    // Measured: 5.481 and 5.092 mm/s, within 0.01 % and 0.07 % of the uniform grounds.
+    assert!(sand < 0.97 * floor, "sand {sand} against floor {floor} m/s");
+    assert!(
+        (floor - on_floor).abs() < 0.01 * on_floor,
+        "{floor} against {on_floor}"
+    );
+    assert!(
+        (sand - on_sand).abs() < 0.02 * on_sand,
+        "{sand} against {on_sand}"
+    );
 }

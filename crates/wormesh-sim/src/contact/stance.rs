@@ -223,7 +223,7 @@ impl<'a> Potential<'a> {
         let points = self.body.points.iter().zip(self.body.elements).zip(heights);
         for (k, ((p, &e), &h)) in points.enumerate() {
             let d = Self::depth(&rows, p, u[0], h);
-           if d > 0.0 {
+            if d > 0.0 {
                 let law = self.law(k);
                 v += law.normal_energy(e, d);
                 g -= rows.lever(p) * law.normal_force(e, d, 0.0);
@@ -245,7 +245,7 @@ impl<'a> Potential<'a> {
         let points = self.body.points.iter().zip(self.body.elements).zip(heights);
         for (k, (((p, &e), &h), v)) in points.zip(rates).enumerate() {
             let d = Self::depth(&rows, p, u[0], h);
-           if d <= 0.0 {
+            if d <= 0.0 {
                 continue;
             }
             let law = self.law(k);
@@ -260,14 +260,14 @@ impl<'a> Potential<'a> {
     /// The Hessian: sum k a a^T - sum N d2(o_z)/du2 over penetrating points (k the
     /// contact stiffness, N the normal force), the ground held at `heights`.
     fn hessian(&self, u: &Vector3<f64>, heights: &[f64]) -> Matrix3<f64> {
-       let rows = Rows::new(self.theta, u);
+        let rows = Rows::new(self.theta, u);
         let [rr, rp, pp] = orientation_second_derivatives(self.theta, u[1], u[2]);
         let (rr, rp, pp) = (rr.row(2), rp.row(2), pp.row(2));
         let mut m = Matrix3::zeros();
         let points = self.body.points.iter().zip(self.body.elements).zip(heights);
         for (k, ((p, &e), &h)) in points.enumerate() {
             let d = Self::depth(&rows, p, u[0], h);
-           if d <= 0.0 {
+            if d <= 0.0 {
                 continue;
             }
             let a = rows.lever(p);
@@ -409,7 +409,7 @@ pub fn stand_with_rates(
     // With the laws fixed for the solve and the heights held per step, the balance is
     // smooth in the stance on every ground (patch edges and cell edges included).
     let balanced = g.norm() <= BALANCE_TOLERANCE * weight;
-   if !balanced || !u.iter().all(|v| v.is_finite()) {
+    if !balanced || !u.iter().all(|v| v.is_finite()) {
         return None;
     }
     let u_dot = match rates {
@@ -431,7 +431,7 @@ pub fn stand_with_rates(
         let o = rows.r * p;
         let depth = Potential::depth(&rows, p, u[0], h);
         stance.normals.push(pot.law(k).normal_force(e, depth, 0.0));
-       stance.max_depth = stance.max_depth.max(depth);
+        stance.max_depth = stance.max_depth.max(depth);
         stance.depths.push(depth);
         stance.offsets.push(o);
     }

@@ -13,11 +13,12 @@
 use super::scene::Motion;
 use super::{BodySample, Part, ShapeBody, ShapeConfig};
 use crate::contact::stance::orientation;
+use crate::contact::{ContactModel, Element};
 use crate::engine::{Engine, RUNAWAY_SPEED, RUNAWAY_SPIN};
 use crate::scene::Scene;
 use crate::simulation::{ContactStats, Diagnostics, SimError, StepStats};
 use crate::terrain::Terrain;
-use nalgebra::{Matrix3, Matrix6, Rotation3, UnitQuaternion, Vector3, Vector6};
+use nalgebra::{Matrix2, Matrix3, Matrix6, Rotation3, UnitQuaternion, Vector2, Vector3, Vector6};
 use wormesh_core::kinematics::Pose2;
 use wormesh_core::schedule::GaitSchedule;
 use wormesh_core::Formation;
@@ -33,6 +34,52 @@ pub struct Inertial<'a> {
 
 fn skew(a: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::new(0.0, -a.z, a.y, a.z, 0.0, -a.x, -a.y, a.x, 0.0)
+}
+
+/// One contact point's force in the inertial mode: what the step sums and what its scene
+/// shows (one computation, so the two cannot drift apart).
+pub(super) struct PointForce<'t> {
+    /// The point's law (the terrain's where the point is).
+    pub law: &'t dyn ContactModel,
+    /// Normal force, N (the contact damping included).
+    pub normal: f64,
+    /// The horizontal slip, m/s.
+    pub slip: Vector2<f64>,
+    /// The friction force, N, and its derivative in the slip, N s/m.
+    pub friction: (Vector2<f64>, Matrix2<f64>),
+    /// The whole force on the body, N: friction, normal and (off a plane) the push
+    /// along the surface's normal.
+    pub force: Vector3<f64>,
+}
+
+/// The force at a contact point of element `e` at `pos` m moving at `vel` m/s, `depth` m
+/// below the ground (> 0), with the terrain's slip scale `eps` m/s; `plane`: the ground
+/// is one plane (no sideways push).
+pub(super) fn point_force<'t>(
+    terrain: &'t Terrain,
+    (e, depth, plane, eps): (Element, f64, bool, f64),
+    pos: &Vector3<f64>,
+    vel: &Vector3<f64>,
+) -> PointForce<'t> {
+    let law = terrain.contact_at(pos.x, pos.y);
+    let normal = law.normal_force(e, depth, -vel.z);
+    let mu = terrain.friction(pos.x, pos.y);
+    let slip = Vector2::new(vel.x, vel.y);
+    // The granular drag widens the slip scale with the point's vertical speed.
+    let friction = law.tangential(e, mu * normal, slip, law.slip_scale(eps, vel.z));
+    let mut force = Vector3::new(friction.0.x, friction.0.y, normal);
+    if !plane {
+        // Off a plane the contact pushes along the surface's normal.
+        let [px, py] = terrain.normal_push(pos.x, pos.y, normal);
+        force += Vector3::new(px, py, 0.0);
+    }
+    PointForce {
+        law,
+        normal,
+        slip,
+        friction,
+        force,
+    }
 }
 
 impl<'a> Inertial<'a> {
@@ -144,18 +191,13 @@ impl Engine for Inertial<'_> {
                 continue;
             }
             depth_max = depth_max.max(depth);
-            let law = terrain.contact_at(pos.x, pos.y);
-            let n = law.normal_force(e, depth, -vel.z);
-            let mu = terrain.friction(pos.x, pos.y);
-            let u = nalgebra::Vector2::new(vel.x, vel.y);
-            // The friction force and dF/dV at the contact (horizontal).
-            let (ft, dfu) = law.tangential(e, mu * n, u, law.slip_scale(eps, vel.z));
-            let mut f = Vector3::new(ft.x, ft.y, n);
-            if !plane {
-                // Off a plane the contact pushes along the surface's normal.
-                let [px, py] = terrain.normal_push(pos.x, pos.y, n);
-                f += Vector3::new(px, py, 0.0);
-            }
+            let PointForce {
+                law,
+                normal: n,
+                slip: u,
+                friction: (ft, dfu),
+                force: f,
+            } = point_force(terrain, (e, depth, plane, eps), &pos, &vel);
             force += f;
             torque += o.cross(&f);
             normals.push(n);

@@ -150,25 +150,11 @@ fn inertial_contacts(
         if depth <= 0.0 {
             continue;
         }
-        let law = terrain.contact_at(pos.x, pos.y);
-        let n = law.normal_force(e, depth, -vel.z);
-        if n <= 0.0 {
+        let force = super::inertial::point_force(terrain, (e, depth, plane, eps), &pos, &vel);
+        if force.normal <= 0.0 {
             continue;
         }
-        let mu = terrain.friction(pos.x, pos.y);
-        // The slip scale as the inertial step takes it (granular drag widens it with the
-        // point's vertical speed).
-        let (ft, _) = law.tangential(
-            e,
-            mu * n,
-            Vector2::new(vel.x, vel.y),
-            law.slip_scale(eps, vel.z),
-        );
-        let mut force = Vector3::new(ft.x, ft.y, n);
-        if !plane {
-            let [px, py] = terrain.normal_push(pos.x, pos.y, n);
-            force += Vector3::new(px, py, 0.0);
-        }
+        let force = force.force;
         out.contacts.push(SceneContact { point: pos, force });
     }
 }
