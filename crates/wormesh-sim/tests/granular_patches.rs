@@ -41,18 +41,6 @@ fn fig9a(terrain: &Terrain, engine: &EngineConfig, cycles: f64) -> (MotionSummar
     )
 }
 
-/// Each CM's (mean, largest) sinkage, m, of the 3x3 mesh at rest (fig9a with zero
-/// amplitudes) on `terrain` with `engine` over `cycles` cycles.
-fn resting(terrain: &Terrain, engine: &EngineConfig, cycles: f64) -> Vec<(f64, f64)> {
-    let imc = Formation::imc();
-    let spec = common::spec("fig9a", &["A_v=0", "A_h=0"]);
-    let gait = Gait::resolve(&spec, &imc).unwrap();
-    let run = RunConfig { cycles, dt: None };
-    let mut sim = Simulation::new(&imc, Box::new(gait), terrain, engine, run).unwrap();
-    sim.run(|_| true).unwrap();
-    sim.stats.cm_sinkage()
-}
-
 /// The relative difference of `a` and `b` (velocities m/s, turning rate rad/s).
 fn differ(a: &MotionSummary, b: &MotionSummary) -> f64 {
     let v = a.v_x.hypot(a.v_y);
@@ -195,7 +183,7 @@ fn a_resting_mesh_partly_over_sand_sinks_there_and_rests_on_the_floor_elsewhere(
         (EngineConfig::default(), 1.0),
         (EngineConfig::inertial(), 0.25),
     ] {
-        let cms = resting(&patched, &engine, cycles);
+        let cms = common::resting(&patched, &engine, cycles).unwrap().0;
         for (c, &(mean, max)) in cms.iter().enumerate() {
             let want = rows[row_of(c)];
             assert!(
@@ -211,7 +199,9 @@ fn a_resting_mesh_partly_over_sand_sinks_there_and_rests_on_the_floor_elsewhere(
     // One-sided: the sand CMs deeper than the rigid balance and not as deep as sand under
     // the whole mesh (2.746 mm); the floor CMs no deeper than the rigid balance's rows
     // (measured: north 0.79-0.82 mm, middle 0.20-0.23, south 0.047-0.054).
-    let cms = resting(&patched, &EngineConfig::rapier(Drive::Servo), 0.5);
+    let cms = common::resting(&patched, &EngineConfig::rapier(Drive::Servo), 0.5)
+        .unwrap()
+        .0;
     let uniform = weight() / (0.4e6 * 36.0 * 16e-4);
     for (c, &(mean, _)) in cms.iter().enumerate() {
         let row = row_of(c);
@@ -242,7 +232,12 @@ fn a_rigid_slab_on_sand_holds_the_mesh_up() {
         (EngineConfig::default(), 1.0),
         (EngineConfig::inertial(), 0.25),
     ] {
-        for (c, &(mean, max)) in resting(&all, &engine, cycles).iter().enumerate() {
+        for (c, &(mean, max)) in common::resting(&all, &engine, cycles)
+            .unwrap()
+            .0
+            .iter()
+            .enumerate()
+        {
             assert!(
                 (mean - floor).abs() < 1e-3 * floor && (max - floor).abs() < 1e-3 * floor,
                 "{}: CM {c} {mean} / {max} m vs {floor} m",
@@ -252,7 +247,9 @@ fn a_rigid_slab_on_sand_holds_the_mesh_up() {
     }
     // rapier: the hook keeps the rigid contacts over the slab, no element force there
     // (its floor gives 0.070-0.076 mm, tests/sinkage.rs).
-    let rapier = resting(&all, &EngineConfig::rapier(Drive::Servo), 0.5);
+    let rapier = common::resting(&all, &EngineConfig::rapier(Drive::Servo), 0.5)
+        .unwrap()
+        .0;
     for (c, &(mean, _)) in rapier.iter().enumerate() {
         assert!(
             mean > 0.75 * floor && mean < 1.25 * floor,
@@ -277,7 +274,9 @@ fn a_rigid_slab_on_sand_holds_the_mesh_up() {
     ];
     for (engine, stiffness, cycles) in cases {
         let d = weight() / (4.0 * stiffness * 1e3 + 32.0 * sand);
-        for (c, &(mean, max)) in resting(&centre(stiffness), &engine, cycles)
+        for (c, &(mean, max)) in common::resting(&centre(stiffness), &engine, cycles)
+            .unwrap()
+            .0
             .iter()
             .enumerate()
         {
@@ -292,7 +291,9 @@ fn a_rigid_slab_on_sand_holds_the_mesh_up() {
     // sand around it, so the centre CM carries less than on the rigid mesh and sinks
     // less than its 0.630 mm, the others deeper than it (one-sided; measured: the
     // centre 0.40 mm, the others 0.91-1.07 mm).
-    let cms = resting(&centre(20.0), &EngineConfig::rapier(Drive::Servo), 0.5);
+    let cms = common::resting(&centre(20.0), &EngineConfig::rapier(Drive::Servo), 0.5)
+        .unwrap()
+        .0;
     let imc = Formation::imc();
     let o = centroid(&imc);
     let middle = (0..9)

@@ -5,9 +5,8 @@
 
 mod common;
 
-use wormesh_core::{Formation, Gait};
 use wormesh_sim::engine::rapier::Drive;
-use wormesh_sim::{EngineConfig, RunConfig, Simulation, Terrain, TerrainSpec};
+use wormesh_sim::{EngineConfig, Terrain, TerrainSpec};
 
 fn slope(angle: f64) -> Terrain {
     TerrainSpec::from_toml(&format!(
@@ -16,23 +15,6 @@ fn slope(angle: f64) -> Terrain {
     .unwrap()
     .build()
     .unwrap()
-}
-
-/// Each CM's (mean, largest) sinkage along the ground's normal, m, of the 3x3 mesh at
-/// rest (fig9a with zero amplitudes) on `terrain` with `engine` over `cycles` cycles.
-fn resting(
-    terrain: &Terrain,
-    engine: &EngineConfig,
-    cycles: f64,
-) -> Result<Vec<(f64, f64)>, String> {
-    let imc = Formation::imc();
-    let spec = common::spec("fig9a", &["A_v=0", "A_h=0"]);
-    let gait = Gait::resolve(&spec, &imc).unwrap();
-    let run = RunConfig { cycles, dt: None };
-    let mut sim =
-        Simulation::new(&imc, Box::new(gait), terrain, engine, run).map_err(|e| e.to_string())?;
-    sim.run(|_| true).map_err(|e| e.to_string())?;
-    Ok(sim.stats.cm_sinkage())
 }
 
 #[test]
@@ -51,7 +33,9 @@ fn a_resting_mesh_on_a_sand_slope_sinks_by_the_weights_normal_part() {
     assert!((d - 2.7358e-3).abs() < 1e-7, "{d}");
     // The quasi-static mode stands every CM at d (its vertical balance leaves out the
     // moment of the drag, at the bottoms, about the centre of mass above them).
-    let cms = resting(&t, &EngineConfig::default(), 1.0).unwrap();
+    let cms = common::resting(&t, &EngineConfig::default(), 1.0)
+        .map(|r| r.0)
+        .unwrap();
     for (c, &(mean, max)) in cms.iter().enumerate() {
         assert!(
             (mean - d).abs() < 1e-9 && (max - d).abs() < 1e-9,
@@ -62,7 +46,9 @@ fn a_resting_mesh_on_a_sand_slope_sinks_by_the_weights_normal_part() {
     // the uphill ones less (each CM's deepest corner measured 2.65-2.88 mm, their mean
     // 2.766), the corners' depths averaging d; so the CMs' deepest corners average at
     // least d (one-sided), within 2 %.
-    let cms = resting(&t, &EngineConfig::inertial(), 0.25).unwrap();
+    let cms = common::resting(&t, &EngineConfig::inertial(), 0.25)
+        .map(|r| r.0)
+        .unwrap();
     let mean = cms.iter().map(|c| c.0).sum::<f64>() / 9.0;
     assert!(
         mean >= d - 1e-9 && mean < 1.02 * d,
@@ -74,7 +60,9 @@ fn a_resting_mesh_on_a_sand_slope_sinks_by_the_weights_normal_part() {
     // rapier (the world in the slope's frame, gravity leaning downhill): the flexible
     // mesh's CMs within 5 % of it, their mean within 2 % (measured 2.61-2.77 mm, mean
     // 2.70).
-    let cms = resting(&t, &EngineConfig::rapier(Drive::Servo), 0.5).unwrap();
+    let cms = common::resting(&t, &EngineConfig::rapier(Drive::Servo), 0.5)
+        .map(|r| r.0)
+        .unwrap();
     let mean = cms.iter().map(|c| c.0).sum::<f64>() / 9.0;
     assert!((mean - d).abs() < 0.02 * d, "rapier: {mean} m vs {d} m");
     for (c, &(m, _)) in cms.iter().enumerate() {
@@ -86,7 +74,7 @@ fn a_resting_mesh_on_a_sand_slope_sinks_by_the_weights_normal_part() {
 fn a_sand_slope_steeper_than_the_drag_holds_is_refused_by_the_quasi_static_mode() {
     // The drag is 0.136 of the support (alpha_x(0, 0) / alpha_z(0, pi/2)): a slope of
     // tan a >= 0.136 (7.74 deg) slides the whole mesh in this model.
-    let err = resting(&slope(10.0), &EngineConfig::default(), 1.0).unwrap_err();
+    let err = common::resting(&slope(10.0), &EngineConfig::default(), 1.0).unwrap_err();
     assert!(err.contains("7.74") && err.contains("slope"), "{err}");
     // Spec errors: a friction with a medium on a slope; a granular patch on a slope.
     for (text, field) in [

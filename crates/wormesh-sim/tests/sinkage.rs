@@ -4,31 +4,14 @@
 
 mod common;
 
-use wormesh_core::{Formation, Gait};
 use wormesh_sim::engine::rapier::Drive;
-use wormesh_sim::{EngineConfig, RunConfig, Simulation, Terrain, TerrainSpec};
+use wormesh_sim::{EngineConfig, Terrain, TerrainSpec};
 
 fn granular(text: &str) -> Terrain {
     TerrainSpec::from_toml(&format!("kind = \"granular\"\n{text}"))
         .unwrap()
         .build()
         .unwrap()
-}
-
-/// Each CM's (mean, largest) sinkage over `cycles` cycles of fig9a at rest (amplitudes
-/// zero) on `terrain` with `engine`, m, and the run's deepest contact.
-fn resting_sinkage(
-    terrain: &Terrain,
-    engine: &EngineConfig,
-    cycles: f64,
-) -> (Vec<(f64, f64)>, f64) {
-    let imc = Formation::imc();
-    let spec = common::spec("fig9a", &["A_v=0", "A_h=0"]);
-    let gait = Gait::resolve(&spec, &imc).unwrap();
-    let run = RunConfig { cycles, dt: None };
-    let mut sim = Simulation::new(&imc, Box::new(gait), terrain, engine, run).unwrap();
-    sim.run(|_| true).unwrap();
-    (sim.stats.cm_sinkage(), sim.stats.max_depth)
 }
 
 #[test]
@@ -41,7 +24,7 @@ fn each_cm_of_a_mesh_at_rest_sinks_by_its_share_of_the_weight() {
     let mass = 9.0 * 0.45 + 12.0 * 0.20;
     let d = mass * wormesh_core::GRAVITY / (zeta * 9.0 * 0.08 * 0.08);
     let sand = granular("zeta_n_per_cm3 = 0.4");
-    let (cms, deepest) = resting_sinkage(&sand, &EngineConfig::default(), 1.0);
+    let (cms, deepest) = common::resting(&sand, &EngineConfig::default(), 1.0).unwrap();
     assert_eq!(cms.len(), 9);
     for (k, &(mean, max)) in cms.iter().enumerate() {
         assert!((mean - d).abs() < 1e-9, "CM {k}: mean {mean} vs {d}");
@@ -52,7 +35,8 @@ fn each_cm_of_a_mesh_at_rest_sinks_by_its_share_of_the_weight() {
     // mode starts in that balance and stays there (its contact damping holds it).
     let floor = TerrainSpec::default().build().unwrap();
     let d = mass * wormesh_core::GRAVITY / (36.0 * 2e4);
-    let (cms, _) = resting_sinkage(&floor, &EngineConfig::Inertial(Default::default()), 0.25);
+    let (cms, _) =
+        common::resting(&floor, &EngineConfig::Inertial(Default::default()), 0.25).unwrap();
     for (k, &(mean, max)) in cms.iter().enumerate() {
         assert!((mean - d).abs() < 1e-3 * d, "CM {k}: mean {mean} vs {d}");
         assert!(
@@ -72,7 +56,7 @@ fn the_joint_level_engine_reports_every_cms_sinkage_at_rest() {
     let floor = TerrainSpec::default().build().unwrap();
     let mass = 9.0 * 0.45 + 12.0 * 0.20;
     let d = mass * wormesh_core::GRAVITY / (36.0 * 2e4);
-    let (cms, deepest) = resting_sinkage(&floor, &EngineConfig::rapier(Drive::Servo), 0.5);
+    let (cms, deepest) = common::resting(&floor, &EngineConfig::rapier(Drive::Servo), 0.5).unwrap();
     assert_eq!(cms.len(), 9);
     for (k, &(mean, max)) in cms.iter().enumerate() {
         assert!(

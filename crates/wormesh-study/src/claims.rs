@@ -182,21 +182,27 @@ pub fn c5(table4: &Outcome, smaller_difference: &Outcome) -> (bool, String) {
     )
 }
 
-/// C6 on one engine: fig9a (equal A_h) curves slightly with unequal end travel, and
-/// fig9d (an A_h gradient) runs straighter.
+/// C6 on one engine: fig9a (equal A_h) curves slightly the paper's way, its chains' last
+/// ends (M3x, next to the second JMs) travelling further than the first (Fig. 9b: M32
+/// 24.8 mm a cycle, M12 22.2 mm), and fig9d (an A_h gradient) runs straighter.
 pub fn c6(fig9a: &Outcome, fig9d: &Outcome) -> (bool, String) {
-    let unequal =
-        (fig9a.ends[0] - fig9a.ends[1]).abs() / (0.5 * (fig9a.ends[0] + fig9a.ends[1])).max(1e-12);
+    let [first, last] = fig9a.ends;
+    let unequal = (last - first) / (0.5 * (first + last)).max(1e-12);
+    let way = if last > first {
+        "the last ends further, the paper's way"
+    } else {
+        "the first ends further, the paper's opposite"
+    };
     (
         fig9a.heading_per_cycle.abs() > MIN_TURN
             && fig9d.heading_per_cycle.abs() < fig9a.heading_per_cycle.abs()
             && unequal > UNEQUAL_ENDS,
         format!(
-            "fig9a {:.4} deg/cycle, ends {:.2} / {:.2} mm ({:.1} % apart); fig9d {:.4} deg/cycle",
+            "fig9a {:.4} deg/cycle, ends {:.2} / {:.2} mm ({:.1} % apart, {way}); fig9d {:.4} deg/cycle",
             fig9a.heading_per_cycle.to_degrees(),
-            mm(fig9a.ends[0]),
-            mm(fig9a.ends[1]),
-            100.0 * unequal,
+            mm(first),
+            mm(last),
+            100.0 * unequal.abs(),
             fig9d.heading_per_cycle.to_degrees()
         ),
     )
@@ -371,14 +377,16 @@ pub fn check(sources: &[Source], get: &Lookup) -> Vec<ClaimCheck> {
     if !c6s.is_empty() {
         let mut text: Vec<String> = c6s.iter().map(|c| c.1.clone()).collect();
         text.push(
-            "paper: ends 24.8 / 22.2 mm (11 % apart), curved; fig9d straight. A 180 deg rotation of the \
-             mirror-symmetric mesh with time reversal maps fig9a (sigma = 0.5 pi, equal A_h) onto itself (the \
-             sigma = pi/2 symmetry); the rotation keeps a cycle's heading change and the reversal negates it, \
-             so any rate-independent model (the kinematic model, the shape engine's slow limit) runs it \
-             exactly straight; the momentum of the default shape engine turns it by a few thousandths of a \
-             degree per cycle. A curve needs what such a model leaves out (inertia, contact damping, servo lag) or a \
-             mesh, joint layout or ground that the half turn does not map onto itself (docs/simulation.md, \
-             \"The sigma = pi/2 symmetry (tests)\")"
+            "paper: ends 22.2 / 24.8 mm (first / last, M12 / M32, 11 % apart), curved; fig9d straight. A 180 deg \
+             rotation of the mirror-symmetric mesh with time reversal maps fig9a (sigma = 0.5 pi, equal A_h) onto \
+             itself (the sigma = pi/2 symmetry); the rotation keeps a cycle's heading change and the reversal \
+             negates it, so any model whose shape is the commanded one and whose ground forces are \
+             rate-independent (the kinematic model, the shape engine's slow limit) runs it exactly straight; the \
+             momentum of the default shape engine turns it by a few thousandths of a degree per cycle. A curve \
+             needs joints that yield to the ground (servos, the inactive JMs' yaw hold, passive yaws: the \
+             joint-level engine, whose curve at its default substep is not converged), rate-dependent effects, \
+             or a mesh, joint layout or ground that the half turn does not map onto itself (docs/simulation.md, \
+             \"The sigma = pi/2 symmetry (tests)\" and \"The direction of Fig. 9a's curve\")"
                 .into(),
         );
         push("C6", "engines", (c6s.iter().any(|c| c.0), text.join("; ")));
@@ -402,4 +410,33 @@ pub fn check(sources: &[Source], get: &Lookup) -> Vec<ClaimCheck> {
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn c6_holds_only_for_a_curve_in_the_papers_direction() {
+        let run = |ends: [f64; 2], heading_deg: f64| crate::Outcome {
+            v: [-4e-3, 3e-3],
+            heading_per_cycle: heading_deg.to_radians(),
+            turning_radius: None,
+            ends,
+            slip: None,
+            ground_power: None,
+            frame_heading: 0.0,
+            trajectory: wormesh_core::trajectory::Trajectory::new(Vec::new()),
+        };
+        let straighter = run([23.0e-3, 23.1e-3], 0.01);
+        // Fig. 9b's figures: the last ends (M32) 11.1 % further.
+        let (held, text) = c6(&run([22.2e-3, 24.8e-3], 0.4), &straighter);
+        assert!(
+            held && text.contains("11.1 % apart, the last ends further"),
+            "{text}"
+        );
+        // The same curve the other way round is not the paper's.
+        let (held, text) = c6(&run([24.8e-3, 22.2e-3], -0.4), &straighter);
+        assert!(!held && text.contains("the paper's opposite"), "{text}");
+    }
 }

@@ -251,7 +251,11 @@ pub fn ground_layer(
         let (lo, hi) = h.range();
         hi - lo > 1e-6
     });
-    let base = num(terrain.base_friction());
+    // What the ground is where no patch lies.
+    let base = match terrain.medium() {
+        Some((name, _)) => format!("{name} elsewhere"),
+        None => format!("μ = {} elsewhere", num(terrain.base_friction())),
+    };
     let count = terrain.patches().len();
     let patches = terrain
         .patches()
@@ -280,7 +284,7 @@ pub fn ground_layer(
                 ),
             };
             let legend = if k < LEGEND_PATCHES || count == LEGEND_PATCHES + 1 {
-                format!("{what} patch {}: {label} (ground {base}){from}", k + 1)
+                format!("{what} patch {}: {label} ({base}){from}", k + 1)
             } else if k == LEGEND_PATCHES {
                 format!("{} more patches", count - LEGEND_PATCHES)
             } else {
@@ -442,9 +446,17 @@ pub fn draw_under<DB: DrawingBackend>(
     Ok(heights.map(|h| h.1))
 }
 
-/// Where patch `k`'s label goes: the visible part's centroid (or the visible sample
-/// nearest it when that falls off the patch), in pixels; None when none of it shows.
-pub fn label_at(g: &GroundLayer, f: &Frame, k: usize) -> Option<(i32, i32)> {
+/// Where patch `k`'s label goes, in pixels: of the points of its visible part, the one
+/// whose label box (about `half` pixels either side) keeps furthest from the paths'
+/// points `avoid` (pixels), the nearest to the visible part's centroid among equals;
+/// None when none of it shows.
+pub fn label_at(
+    g: &GroundLayer,
+    f: &Frame,
+    k: usize,
+    avoid: &[(i32, i32)],
+    half: (f64, f64),
+) -> Option<(i32, i32)> {
     let p = &g.patches[k];
     let r = f.plot;
     let n = 48;
@@ -454,7 +466,12 @@ pub fn label_at(g: &GroundLayer, f: &Frame, k: usize) -> Option<(i32, i32)> {
             let px = r.x0 + ((i as f64 + 0.5) / n as f64 * (r.x1 - r.x0) as f64) as i32;
             let py = r.y0 + ((j as f64 + 0.5) / n as f64 * (r.y1 - r.y0) as f64) as i32;
             let (x, y) = ground_of(g, pixel_point(f, px, py));
-            if p.area.contains(x, y) {
+            // The whole label box within the plot.
+            let fits = f64::from(px - r.x0) > half.0
+                && f64::from(r.x1 - px) > half.0
+                && f64::from(py - r.y0) > half.1
+                && f64::from(r.y1 - py) > half.1;
+            if fits && p.area.contains(x, y) {
                 inside.push((px, py));
             }
         }
@@ -466,27 +483,45 @@ pub fn label_at(g: &GroundLayer, f: &Frame, k: usize) -> Option<(i32, i32)> {
     let (sx, sy) = inside
         .iter()
         .fold((0.0, 0.0), |(a, b), &(x, y)| (a + x as f64, b + y as f64));
-    let c = ((sx / m).round() as i32, (sy / m).round() as i32);
-    let (x, y) = ground_of(g, pixel_point(f, c.0, c.1));
-    if p.area.contains(x, y) {
-        return Some(c);
-    }
-    inside
-        .into_iter()
-        .min_by_key(|&(x, y)| (x - c.0).pow(2) + (y - c.1).pow(2))
+    let c = (sx / m, sy / m);
+    // A label box's clearance: how many box half-sizes the nearest path point is away
+    // (at most 1: clear is clear).
+    let clearance = |&(x, y): &(i32, i32)| {
+        avoid
+            .iter()
+            .map(|&(ax, ay)| {
+                (f64::from(ax - x).abs() / half.0).max(f64::from(ay - y).abs() / half.1)
+            })
+            .fold(f64::INFINITY, f64::min)
+            .min(1.0)
+    };
+    let off_centre = |&(x, y): &(i32, i32)| (f64::from(x) - c.0).hypot(f64::from(y) - c.1);
+    inside.into_iter().min_by(|a, b| {
+        clearance(b)
+            .total_cmp(&clearance(a))
+            .then(off_centre(a).total_cmp(&off_centre(b)))
+    })
 }
 
-/// The patches' labels over the ground (drawn before the paths, which pass over them).
+/// The patches' labels over the ground (drawn before the paths, which pass over them),
+/// each where it keeps clear of the paths' points `avoid` (pixels) if it can.
 pub fn draw_labels<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     g: &GroundLayer,
     f: &Frame,
+    avoid: &[(i32, i32)],
 ) -> Result<()> {
     for (k, p) in g.patches.iter().enumerate() {
-        if let Some(at) = label_at(g, f, k) {
+        let style = font(FONT_PT.tick);
+        let (w, h) = root
+            .estimate_text_size(&p.label, &TextStyle::from(style.clone()))
+            .map_err(err)?;
+        // Half the box and a margin of a few pixels.
+        let half = (0.5 * f64::from(w) + 4.0, 0.5 * f64::from(h) + 3.0);
+        if let Some(at) = label_at(g, f, k, avoid, half) {
             let t = TINTS[k % TINTS.len()];
             let dark = |v: u8| (f64::from(v) * 0.55).round() as u8;
-            let style = font(FONT_PT.tick)
+            let style = style
                 .color(&RGBColor(dark(t.0), dark(t.1), dark(t.2)))
                 .pos(text_pos("center", "center"));
             root.draw_text(&p.label, &style, at).map_err(err)?;
@@ -672,13 +707,15 @@ mod tests {
         let g = l.ground.as_ref().unwrap();
         assert_eq!(g.patches[0].label, "μ = 0.8");
         // The label lies on the patch; the legend names it and the ground's coefficient.
-        let at = label_at(g, &layout.panels[0], 0).expect("the patch shows");
+        let at = label_at(g, &layout.panels[0], 0, &[], (1.0, 1.0)).expect("the patch shows");
         let f = &layout.panels[0];
         let (x, _) = ground_of(g, pixel_point(f, at.0, at.1));
         assert!(x > 15.0 && x < 200.0, "{x}");
         let texts: Vec<&str> = f.legend.items.iter().map(|i| i.text.as_str()).collect();
         assert!(
-            texts.iter().any(|t| t.contains("μ = 0.8 (ground 0.3)")),
+            texts
+                .iter()
+                .any(|t| t.contains("μ = 0.8 (μ = 0.3 elsewhere)")),
             "{texts:?}"
         );
         assert!(
@@ -711,10 +748,11 @@ mod tests {
             .iter()
             .map(|i| i.text.as_str())
             .collect();
+        // The legend wraps the entry: its lines read together.
         assert!(
             texts
-                .iter()
-                .any(|t| t.contains("granular patch 1: poppy_seeds (ζ = 0.4 N/cm³) (ground 0.5)")),
+                .join(" ")
+                .contains("granular patch 1: poppy_seeds (ζ = 0.4 N/cm³) (μ = 0.5 elsewhere)"),
             "{texts:?}"
         );
         assert!(

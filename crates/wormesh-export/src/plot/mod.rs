@@ -469,7 +469,21 @@ fn draw_lines<DB: DrawingBackend>(
     };
     draw_axes(root, f, &l.x.label, &l.y.label, true)?;
     if let Some(g) = &l.ground {
-        ground::draw_labels(root, g, f)?;
+        // Every path point the labels should keep clear of, in pixels (one per 3 px
+        // square: a long run has thousands per path).
+        let mut avoid: Vec<(i32, i32)> = l
+            .series
+            .iter()
+            .flat_map(|s| s.points.iter().copied())
+            .filter(|p| p.0.is_finite() && p.1.is_finite())
+            .map(|p| {
+                let (x, y) = f.to_px(p);
+                ((x / 3.0).round() as i32 * 3, (y / 3.0).round() as i32 * 3)
+            })
+            .collect();
+        avoid.sort_unstable();
+        avoid.dedup();
+        ground::draw_labels(root, g, f, &avoid)?;
         if let (Some(range), Some(bar)) = (shown, &f.colour_bar) {
             ground::draw_bar(root, range, bar)?;
         }

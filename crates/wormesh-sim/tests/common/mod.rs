@@ -120,3 +120,20 @@ pub fn fig9a_travel(
     let (a, b) = (tr.row(from)[0], tr.row(tr.len() - 1)[0]);
     ([b[0] - a[0], b[1] - a[1]], sim.trajectory)
 }
+
+/// Each CM's (mean, largest) sinkage, m (along the ground's normal), and the run's
+/// deepest contact, m, of the 3x3 mesh at rest (fig9a with zero amplitudes) on `terrain`
+/// with `engine` over `cycles` cycles; the engine's refusal or stop as text.
+pub fn resting(
+    terrain: &Terrain,
+    engine: &EngineConfig,
+    cycles: f64,
+) -> Result<(Vec<(f64, f64)>, f64), String> {
+    let imc = Formation::imc();
+    let gait = Gait::resolve(&spec("fig9a", &["A_v=0", "A_h=0"]), &imc).unwrap();
+    let run = RunConfig { cycles, dt: None };
+    let mut sim =
+        Simulation::new(&imc, Box::new(gait), terrain, engine, run).map_err(|e| e.to_string())?;
+    sim.run(|_| true).map_err(|e| e.to_string())?;
+    Ok((sim.stats.cm_sinkage(), sim.stats.max_depth))
+}
