@@ -237,30 +237,30 @@ impl Terrain {
 
     /// Every contact law the ground has: the base's, then each medium patch's and the
     /// rigid patches' slab (if any).
-    pub fn laws(&self) -> Vec<&dyn ContactModel> {
-        let mut laws: Vec<&dyn ContactModel> = vec![self.contact.as_ref()];
-        if let Some(c) = &self.slab {
-            if self.patches.iter().any(|p| p.medium.is_none()) {
-                laws.push(c);
-            }
-        }
-        for p in &self.patches {
-            if let Some(g) = &p.medium {
-                laws.push(g);
-            }
-        }
-        laws
+    pub fn laws(&self) -> impl Iterator<Item = &dyn ContactModel> + '_ {
+        let slab = self
+            .slab
+            .as_ref()
+            .filter(|_| self.patches.iter().any(|p| p.medium.is_none()))
+            .map(|c| c as &dyn ContactModel);
+        let media = self
+            .patches
+            .iter()
+            .filter_map(|p| p.medium.as_ref().map(|g| g as &dyn ContactModel));
+        std::iter::once(self.contact.as_ref())
+            .chain(slab)
+            .chain(media)
     }
 
     /// The rigid contact's spring-damper (stiffness N/m, damping N s/m), where the ground
     /// has rigid contact anywhere: the base's, or on a granular base its rigid patches'.
     pub fn rigid_spring(&self) -> Option<(f64, f64)> {
-        self.laws().iter().find_map(|l| l.linear_spring())
+        self.laws().find_map(|l| l.linear_spring())
     }
 
     /// Whether the ground is granular anywhere (the base or a patch).
     pub fn has_medium(&self) -> bool {
-        self.laws().iter().any(|l| l.linear_spring().is_none())
+        self.laws().any(|l| l.linear_spring().is_none())
     }
 
     /// The friction patches.

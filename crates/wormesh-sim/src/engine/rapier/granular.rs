@@ -138,7 +138,6 @@ impl ForceGround {
         // The stiffest of the ground's media (the base's or a patch's).
         let media: Vec<_> = terrain
             .laws()
-            .into_iter()
             .filter(|l| l.linear_spring().is_none())
             .collect();
         let mut omega2: f64 = 0.0;
