@@ -287,12 +287,18 @@ impl GaitSequence {
         Ok(())
     }
 
+    /// The last change that has started by time `t` s, if any: a binary search, since
+    /// changes start in time order ([`Self::change_to`] refuses overlaps).
+    fn started(&self, t: f64) -> Option<&Change> {
+        let n = self.changes.partition_point(|c| c.start <= t);
+        n.checked_sub(1).map(|i| &self.changes[i])
+    }
+
     /// The master phase at time `t` s, rad: the integral of the blended rate (held from
     /// the halt on).
     pub fn phase(&self, t: f64) -> f64 {
         let t = self.halt.map_or(t, |h| t.min(h));
-        // The last change that has started, if any.
-        let Some(c) = self.changes.iter().rev().find(|c| t >= c.start) else {
+        let Some(c) = self.started(t) else {
             return self.gaits[0].w * t;
         };
         let (w0, w1) = (self.gaits[c.index].w, self.gaits[c.index + 1].w);
@@ -308,14 +314,8 @@ impl GaitSchedule for GaitSequence {
     fn segment(&self, t: f64) -> Segment<'_> {
         let t = self.halt.map_or(t, |h| t.min(h));
         let phase = self.phase(t);
-        for c in &self.changes {
-            if t < c.start {
-                return Segment::Steady {
-                    gait: &self.gaits[c.index],
-                    phase,
-                };
-            }
-            if t < c.end() {
+        match self.started(t) {
+            Some(c) if t < c.end() => {
                 let (from, to) = (&self.gaits[c.index], &self.gaits[c.index + 1]);
                 let u = (t - c.start) / c.duration;
                 let weights = if from.active == to.active {
@@ -325,18 +325,23 @@ impl GaitSchedule for GaitSequence {
                     // Through zero amplitude: out in the first half, in during the second.
                     (1.0 - smooth(2.0 * u), smooth(2.0 * u - 1.0))
                 };
-                return Segment::Blend {
+                Segment::Blend {
                     from,
                     to,
                     phase,
                     weights,
                     change: c,
-                };
+                }
             }
-        }
-        Segment::Steady {
-            gait: self.gaits.last().unwrap_or(&self.gaits[0]),
-            phase,
+            // After a change's window: the gait it changed to.
+            Some(c) => Segment::Steady {
+                gait: &self.gaits[c.index + 1],
+                phase,
+            },
+            None => Segment::Steady {
+                gait: &self.gaits[0],
+                phase,
+            },
         }
     }
 
@@ -476,6 +481,51 @@ mod tests {
             s.change_to(a, 4.0, 1.0),
             Err(ScheduleError::Overlap { .. })
         ));
+    }
+
+    #[test]
+    fn the_segment_of_a_long_sequence_is_the_one_a_scan_of_its_changes_finds() {
+        // Guards the binary search in `started` against the plain reading of the
+        // changes: before a change's start its gait, within its window the blend, after
+        // the last the last gait. Instant and touching changes included.
+        let f = Formation::imc();
+        let gaits = [gait(&f, "fig9a", &[]), gait(&f, "fig9a", &["w=pi"])];
+        let mut s = GaitSequence::new(gaits[0].clone());
+        let mut at = 0.5;
+        for i in 0..200 {
+            let duration = [0.0, 0.5, 1.3][i % 3];
+            s.change_to(gaits[(i + 1) % 2].clone(), at, duration)
+                .unwrap();
+            at += duration + [0.0, 0.25, 2.0][i % 3];
+        }
+        // Which gait (index into the sequence) or change a scan finds at `t`.
+        let scan = |t: f64| -> (&str, usize) {
+            for c in s.change_list() {
+                if t < c.start {
+                    return ("steady", c.index);
+                }
+                if t < c.end() {
+                    return ("blend", c.index);
+                }
+            }
+            ("steady", s.gaits().len() - 1)
+        };
+        let mut times: Vec<f64> = (0..4000).map(|k| k as f64 * 0.1).collect();
+        for c in s.change_list() {
+            for t in [c.start, c.end()] {
+                times.extend([t - 1e-9, t, t + 1e-9]);
+            }
+        }
+        for t in times {
+            let found = match s.segment(t) {
+                Segment::Steady { gait, .. } => {
+                    let i = s.gaits().iter().position(|g| std::ptr::eq(g, gait));
+                    ("steady", i.expect("a gait of the sequence"))
+                }
+                Segment::Blend { change, .. } => ("blend", change.index),
+            };
+            assert_eq!(found, scan(t), "at t = {t} s");
+        }
     }
 
     #[test]

@@ -4,18 +4,22 @@
 //! - 40,000 gait TOML texts: the presets and the gait files of `examples/`, mutated
 //!   (keys, values, numbers incl. nan/inf/huge, lines deleted, duplicated, swapped or
 //!   inserted, characters inserted or deleted), each resolved on five formations;
-//! - 30,000 formation TOML texts, mutated the same way from the formation presets and
-//!   the formation files of `examples/`, each with a Y and an X gait;
+//! - 30,000 formation TOML texts, mutated the same way from the formation presets, the
+//!   formation files of `examples/` and two with passive yaw joints, each with a Y and
+//!   an X gait;
 //! - 30,000 sequences of `--set NAME=VALUE` strings on a preset.
 //!
 //! Asserted: nothing panics; what parses and resolves has finite values in range (every
-//! wave amplitude, w, beta, sigma; the formation's sizes finite and positive), a motor
+//! wave amplitude, w, beta, sigma; the formation's sizes finite and positive, its
+//! passive yaw joints' stiffness and damping within their ranges), a motor
 //! level that is finite or an error, and `kinematics::predict` gives only finite numbers;
 //! every error message names a field or a line (a backquoted name or "line").
 
 use proptest::prelude::*;
 use std::f64::consts::TAU;
-use wormesh_core::formation::FormationSpec;
+use wormesh_core::formation::{
+    FormationSpec, PASSIVE_YAW_DAMPING_RANGE, PASSIVE_YAW_STIFFNESS_RANGE,
+};
 use wormesh_core::kinematics::{predict, NoSlip};
 use wormesh_core::{Formation, Gait, GaitSpec, SpecError};
 
@@ -44,6 +48,9 @@ fn formation_seeds() -> Vec<&'static str> {
     seeds.push(include_str!("../../../examples/plus.toml"));
     seeds.push(include_str!("../../../examples/chain.toml"));
     seeds.push("cells = [[1, 1], [1, 2], [2, 2], [3, 2]]\n");
+    // The passive yaw joints Y_Pi (their table is absent from every preset).
+    seeds.push("rows = 3\ncolumns = 3\n\n[passive_yaw]\nstiffness_nm_per_rad = 12.5\ndamping_nms_per_rad = 0.4\n");
+    seeds.push("layout = [\"##\", \"#.\"]\n[passive_yaw]\nstiffness_nm_per_rad = 3\n");
     seeds
 }
 
@@ -133,6 +140,9 @@ const KEYS: &[&str] = &[
     "pitch_limit_deg",
     "yaw_limit_deg",
     "roll_limit_deg",
+    "passive_yaw",
+    "stiffness_nm_per_rad",
+    "damping_nms_per_rad",
     "roll_stiffness_nm_per_rad",
     "yaw_hold_stiffness_nm_per_rad",
     "\"A_v\"",
@@ -396,6 +406,13 @@ fn check_formation(input: &str, f: &Formation) -> Result<(), TestCaseError> {
         m.roll_limit.is_finite() && m.roll_limit >= 0.0,
         "{m:?}\n{input}"
     );
+    if let Some(p) = m.passive_yaw {
+        let (k, c) = (PASSIVE_YAW_STIFFNESS_RANGE, PASSIVE_YAW_DAMPING_RANGE);
+        prop_assert!(
+            (k.0..=k.1).contains(&p.stiffness) && (c.0..=c.1).contains(&p.damping),
+            "{p:?}\n{input}"
+        );
+    }
     prop_assert!(f.cells().len() >= 2 && !f.jms().is_empty(), "{input}");
     let mut cells: Vec<_> = f.cells().to_vec();
     cells.dedup();

@@ -1,7 +1,7 @@
 //! One gait cycle of a cycle-stepped run (`wormesh_study::cycles`, the step of the Python
 //! package's `wormesh.gym.MeshEnv`): fig9a on the imc formation, the shape engine, the
 //! gait kept (its body model built once, before the timing). One thread.
-//! `cargo bench -p wormesh-study --bench cycles`; figures in docs/PERFORMANCE.md.
+//! `cargo bench -p wormesh-study --features bench --bench cycles`; figures in docs/PERFORMANCE.md.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use wormesh_core::{Formation, Gait};

@@ -2,7 +2,7 @@
 //! thread): the built-in table read, the controller, the 47 cycles with their gait
 //! changes, and every output (`trajectory.csv`, `cycles.csv`, `summary.json`, the plot)
 //! written to a scratch folder. Only the process start is outside.
-//! `cargo bench -p wormesh-study --bench follow`; figures in docs/PERFORMANCE.md.
+//! `cargo bench -p wormesh-study --features bench --bench follow`; figures in docs/PERFORMANCE.md.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use wormesh_control::{HeadingMode, MocapConfig, Path, VelocityTable};

@@ -650,15 +650,26 @@ pub enum Part {
     All,
 }
 
+/// Models of gaits, and of windows, kept at once: the least recently used goes first.
+/// A model dropped and needed again is built again, bit-identical (building is a pure
+/// function of the formation, the schedule and the sampling). Bounds the memory and the
+/// lookups of long runs whose gait changes every cycle, as a controller's do.
+const KEPT: usize = 8;
+
 /// The body models of a run, built as the schedule needs them: one per gait (keyed by
-/// the gait's motion, [`Gait::same_motion`]) and one per gait change's window.
+/// the gait's motion, [`Gait::same_motion`]) and one per gait change's window, the
+/// [`KEPT`] most recently used of each.
 #[derive(Debug)]
 pub struct BodyModels<'a> {
     formation: &'a Formation,
     samples: usize,
     harmonics: usize,
+    /// Most recently used first.
     gaits: Vec<(Gait, BodyModel)>,
+    /// Most recently used first.
     windows: Vec<WindowModel>,
+    /// Largest closure residual of every model built, kept or not, m.
+    closure_residual: f64,
     /// The contact points (the same for every gait).
     pub layout: Layout,
 }
@@ -673,6 +684,7 @@ impl<'a> BodyModels<'a> {
             harmonics,
             gaits: Vec::new(),
             windows: Vec::new(),
+            closure_residual: 0.0,
             layout: Layout::of(formation),
         }
     }
@@ -694,20 +706,21 @@ impl<'a> BodyModels<'a> {
 
     /// The model of a steady `gait`, built on first use.
     pub fn gait(&mut self, gait: &Gait) -> &BodyModel {
-        let at = match self.gaits.iter().position(|(g, _)| g.same_motion(gait)) {
-            Some(i) => i,
+        match self.gaits.iter().position(|(g, _)| g.same_motion(gait)) {
+            Some(i) => self.gaits[..=i].rotate_right(1),
             None => {
                 let model = BodyModel::build(self.formation, gait, self.samples, self.harmonics);
-                self.gaits.push((gait.clone(), model));
-                self.gaits.len() - 1
+                self.closure_residual = self.closure_residual.max(model.closure_residual);
+                self.gaits.truncate(KEPT - 1);
+                self.gaits.insert(0, (gait.clone(), model));
             }
-        };
-        &self.gaits[at].1
+        }
+        &self.gaits[0].1
     }
 
     fn window(&mut self, schedule: &dyn GaitSchedule, change: &Change) -> &WindowModel {
-        let at = match self.windows.iter().position(|w| w.change == *change) {
-            Some(i) => i,
+        match self.windows.iter().position(|w| w.change == *change) {
+            Some(i) => self.windows[..=i].rotate_right(1),
             None => {
                 // As densely as the faster of the two gaits' cycles is sampled.
                 let w = [change.start, change.end()]
@@ -723,11 +736,12 @@ impl<'a> BodyModels<'a> {
                 let start = self.gait(from).angles_near_phase(change.phase).to_vec();
                 let model =
                     WindowModel::build(self.formation, schedule, change, per_second, Some(&start));
-                self.windows.push(model);
-                self.windows.len() - 1
+                self.closure_residual = self.closure_residual.max(model.closure_residual);
+                self.windows.truncate(KEPT - 1);
+                self.windows.insert(0, model);
             }
-        };
-        &self.windows[at]
+        }
+        &self.windows[0]
     }
 
     /// Evaluates `what` of the body at time `t` s of `schedule` into `out` (from a halt
@@ -773,11 +787,7 @@ impl<'a> BodyModels<'a> {
 
     /// Largest closure residual of every shape solved so far, m.
     pub fn closure_residual(&self) -> f64 {
-        self.gaits
-            .iter()
-            .map(|g| g.1.closure_residual)
-            .chain(self.windows.iter().map(|w| w.closure_residual))
-            .fold(0.0, f64::max)
+        self.closure_residual
     }
 }
 
@@ -877,6 +887,44 @@ mod tests {
                 .map(|i| mid.points[i].z)
                 .collect();
             assert!(z.iter().all(|v| (v - z[0]).abs() < 1e-9), "{z:?}");
+        }
+        assert!(models.closure_residual() < 1e-9);
+    }
+
+    #[test]
+    fn a_run_of_many_gaits_keeps_few_models_and_rebuilds_a_dropped_one_bit_identical() {
+        // A controller's run: a new beta every change (2.5 s windows, 0.5 s between).
+        let f = Formation::imc();
+        let with_beta = |k: usize| {
+            let mut spec = wormesh_core::gait::presets::spec("gait", "fig9a").unwrap();
+            spec.set(&format!("beta={}", 0.05 * k as f64)).unwrap();
+            Gait::resolve(&spec, &f).unwrap()
+        };
+        let mut s = GaitSequence::new(with_beta(0));
+        for k in 1..=3 * KEPT {
+            s.change_to(with_beta(k), 3.0 * k as f64 - 2.5, 2.5)
+                .unwrap();
+        }
+        let mut models = BodyModels::new(&f, 16, 6);
+        let (mut first, mut again) = (BodySample::default(), BodySample::default());
+        // Steady gait 0, then a blend window.
+        let early = [0.3, 1.7];
+        models.eval(&s, early[0], Part::All, &mut first);
+        let mut blend = BodySample::default();
+        models.eval(&s, early[1], Part::All, &mut blend);
+        let mut t = 0.0;
+        while t < 3.0 * (3 * KEPT) as f64 + 1.0 {
+            models.eval(&s, t, Part::Points, &mut again);
+            t += 0.25;
+        }
+        assert_eq!(models.gaits.len(), KEPT);
+        assert_eq!(models.windows.len(), KEPT);
+        // Both early models were dropped; built again, they give the same bits.
+        for (t, kept) in early.into_iter().zip([&first, &blend]) {
+            models.eval(&s, t, Part::All, &mut again);
+            assert_eq!(again.points, kept.points, "t = {t} s");
+            assert_eq!(again.point_rates, kept.point_rates, "t = {t} s");
+            assert_eq!(again.cm_poses, kept.cm_poses, "t = {t} s");
         }
         assert!(models.closure_residual() < 1e-9);
     }
