@@ -1,7 +1,7 @@
 //! Real-time factor of the engines on the 3x3 composition (fig9a, one thread): one wave
 //! cycle (4 s simulated) per iteration, both shape-engine modes and the joint-level
-//! (rapier) engine with servos and with the firmware drive, and the one-off body model
-//! (mesh shape over a cycle, Fourier fit). The set-up of each run (the body model, the
+//! (rapier) engine with servos and with the firmware drive, fig9a with soft passive yaw
+//! joints, and the one-off body model (mesh shape over a cycle, Fourier fit). The set-up of each run (the body model, the
 //! rapier world) is outside the timed cycle.
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
@@ -48,6 +48,17 @@ fn bench(c: &mut Criterion) {
     for drive in [Drive::Servo, Drive::Firmware] {
         let id = format!("simulate_one_cycle_fig9a_rapier_{}", drive.name());
         one_cycle(c, &id, &f, &g, &terrain, EngineConfig::rapier(drive));
+    }
+    // With the passive yaw joints Y_Pi at 2 N m/rad (`[passive_yaw]`): in the shape
+    // engine their strain joins the closure; in rapier every JM end gets a yaw hinge.
+    let soft = Formation::from_toml("[passive_yaw]\nstiffness_nm_per_rad = 2\n").expect("spec");
+    let g = Gait::preset("fig9a", &soft).expect("preset");
+    for (mode, engine) in [
+        ("quasi-static", EngineConfig::default()),
+        ("rapier_servo", EngineConfig::rapier(Drive::Servo)),
+    ] {
+        let id = format!("simulate_one_cycle_fig9a_passive_yaw_{mode}");
+        one_cycle(c, &id, &soft, &g, &terrain, engine);
     }
 }
 
