@@ -1,8 +1,8 @@
 //! Real-time factor of the engines on the 3x3 composition (fig9a, one thread): one wave
 //! cycle (4 s simulated) per iteration, both shape-engine modes and the joint-level
 //! (rapier) engine with servos and with the firmware drive, fig9a with soft passive yaw
-//! joints, and the one-off body model (mesh shape over a cycle, Fourier fit). The set-up of each run (the body model, the
-//! rapier world) is outside the timed cycle.
+//! joints, and the one-off body model (mesh shape over a cycle, Fourier fit). The set-up
+//! of each run (the body model, the rapier world) is outside the timed cycle.
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 use wormesh_core::{Formation, Gait};
