@@ -54,8 +54,31 @@ enum Command {
     Robot(commands::robot::RobotCommand),
 }
 
+/// Most threads `RAYON_NUM_THREADS` may ask of the parallel sweeps.
+const MOST_THREADS: usize = 1024;
+
+/// `RAYON_NUM_THREADS`, when set, checked before any work: rayon ignores a value it cannot
+/// read (one thread per core instead) and panics starting a huge number of threads.
+fn check_thread_count() -> anyhow::Result<()> {
+    let Some(value) = std::env::var_os("RAYON_NUM_THREADS") else {
+        return Ok(());
+    };
+    let text = value.to_string_lossy();
+    match text.trim().parse::<usize>() {
+        Ok(n) if n <= MOST_THREADS => Ok(()),
+        _ => anyhow::bail!(
+            "environment variable `RAYON_NUM_THREADS` = {text:?} is out of range: allowed a \
+             whole number of threads in 1..={MOST_THREADS} (0 or unset: one per core)"
+        ),
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    if let Err(e) = check_thread_count() {
+        eprintln!("error: {e:#}");
+        return ExitCode::from(1);
+    }
     let result = match cli.command {
         Command::Predict(args) => commands::predict::run(&args),
         Command::Gait(cmd) => commands::gait::run(&cmd),

@@ -123,3 +123,44 @@ fn bad_cycles_are_rejected() {
         &["--cycles", "0"],
     );
 }
+
+#[test]
+fn an_angle_with_a_space_inside_a_number_is_refused_not_joined() {
+    // `0.0 5` was read as 0.05.
+    predict_fails(
+        "spaced",
+        &[],
+        &["--gait", "fig9a", "--set", "A_h=0.0 5"],
+        &["--set A_h", "0.0 5"],
+    );
+}
+
+#[test]
+fn export_mjcf_refuses_overrides_without_a_gait() {
+    // `--set` without `--gait` was ignored, and the model written.
+    let dir = scratch("export-set");
+    let err = failure(&dir, &["export", "mjcf", "--set", "A_h=1", "-o", "m.xml"]);
+    assert!(err.contains("--gait"), "{err}");
+    assert!(!dir.join("m.xml").exists());
+}
+
+#[test]
+fn a_thread_count_rayon_cannot_use_is_refused_before_any_work() {
+    // rayon ignored `abc` and `-1` (one thread per core) and panicked on 99999999.
+    let dir = scratch("threads");
+    for value in ["abc", "-1", "99999999", "1e3"] {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_wormesh"))
+            .args(["predict", "--gait", "fig9a", "--json"])
+            .env("RAYON_NUM_THREADS", value)
+            .current_dir(&dir)
+            .output()
+            .expect("run wormesh");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{value}: {err}");
+        assert!(
+            err.contains("RAYON_NUM_THREADS") && err.contains(value),
+            "{err}"
+        );
+        assert!(out.stdout.is_empty(), "{value}");
+    }
+}

@@ -113,6 +113,32 @@ fn a_rerun_with_a_larger_budget_goes_on_and_ends_as_one_run() {
         &strs(&[along("100", "a"), vec!["--seed".into(), "2".into()]].concat()),
     );
     assert!(err.contains("seed") && err.contains("--force"), "{err}");
+    // A smaller budget is refused, and the 100 evaluations and their best stay.
+    let before = std::fs::read(dir.join("a").join("evaluations.csv")).unwrap();
+    let best = std::fs::read(dir.join("a").join("best.toml")).unwrap();
+    let err = failure(&dir, &strs(&along("40", "a")));
+    assert!(
+        err.contains("100 evaluations") && err.contains("--evaluations 100"),
+        "{err}"
+    );
+    assert_eq!(
+        std::fs::read(dir.join("a").join("evaluations.csv")).unwrap(),
+        before
+    );
+    assert_eq!(
+        std::fs::read(dir.join("a").join("best.toml")).unwrap(),
+        best
+    );
+    // A budget under one generation is refused before any work.
+    let err = failure(
+        &dir,
+        &strs(&[along("3", "c"), vec!["--population".into(), "10".into()]].concat()),
+    );
+    assert!(
+        err.contains("--evaluations") && err.contains("--population = 10"),
+        "{err}"
+    );
+    assert!(!dir.join("c").exists());
 }
 
 #[test]

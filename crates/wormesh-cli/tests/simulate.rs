@@ -343,3 +343,44 @@ fn the_summary_records_each_cms_sinkage_and_the_terrain_with_its_mask() {
     );
     assert_eq!(p["x_m"], serde_json::json!([-0.4, 0.4]));
 }
+
+#[test]
+fn a_rapier_mesh_that_comes_apart_stops_with_a_message_and_keeps_its_trajectory() {
+    // Half-second steps of one 0.1 s substep on a 1e5 N/mm undamped ground: the welds
+    // let go (791 mm apart by the end) and the run used to finish with exit 0.
+    let dir = scratch("rapier-torn");
+    std::fs::write(
+        dir.join("t.toml"),
+        "stiffness_n_per_mm = 100000\ndamping_n_s_per_m = 0\n",
+    )
+    .unwrap();
+    let err = failure(
+        &dir,
+        &[
+            "simulate",
+            "--gait",
+            "table2",
+            "--engine",
+            "rapier",
+            "--dt",
+            "0.5",
+            "--substep",
+            "0.1",
+            "--iterations",
+            "1",
+            "-t",
+            "t.toml",
+            "--cycles",
+            "1",
+            "--out",
+            "o",
+        ],
+    );
+    assert!(
+        err.contains("came apart") && err.contains("mm apart"),
+        "{err}"
+    );
+    assert!(err.contains("trajectory up to there"), "{err}");
+    assert!(dir.join("o").join("trajectory.csv").is_file());
+    assert!(!dir.join("o").join("summary.json").exists());
+}

@@ -12,13 +12,11 @@ use std::f64::consts::PI;
 pub fn parse_angle(field: &str, text: &str) -> Result<f64, SpecError> {
     let expected = "an angle such as 0.5pi, pi/60, 3*pi/4, 30deg or a number in radians";
     let bad = || SpecError::invalid(field, text, expected);
-    let s: String = text
-        .trim()
-        .to_ascii_lowercase()
-        .replace('π', "pi")
-        .chars()
-        .filter(|c| !c.is_whitespace())
-        .collect();
+    let lower = text.trim().to_ascii_lowercase().replace('π', "pi");
+    if splits_a_token(&lower) {
+        return Err(bad());
+    }
+    let s: String = lower.chars().filter(|c| !c.is_whitespace()).collect();
     if s.is_empty() {
         return Err(bad());
     }
@@ -49,6 +47,28 @@ pub fn parse_angle(field: &str, text: &str) -> Result<f64, SpecError> {
         return Err(SpecError::out_of_range(field, text, "a finite angle"));
     }
     Ok(value)
+}
+
+/// Whether white space stands inside a number or a word (`0.0 5`, `1 2`, `p i`, `1e 3`):
+/// spaces may stand only around the operators and between a number and `pi` or a unit.
+fn splits_a_token(s: &str) -> bool {
+    let operator = |c: char| matches!(c, '*' | '/' | '+' | '-');
+    let chars: Vec<char> = s.chars().collect();
+    (1..chars.len()).any(|i| {
+        if !chars[i].is_whitespace() || chars[i - 1].is_whitespace() {
+            return false;
+        }
+        let before = chars[i - 1];
+        let Some(j) = (i..chars.len()).find(|&j| !chars[j].is_whitespace()) else {
+            return false;
+        };
+        if operator(before) || operator(chars[j]) {
+            return false;
+        }
+        let rest: String = chars[j..].iter().collect();
+        let unit = ["pi", "deg", "rad"].iter().any(|u| rest.starts_with(u));
+        !((before.is_ascii_digit() || before == '.') && unit)
+    })
 }
 
 /// Parses `[-]k`, `[-]kpi`, `[-]k*pi`, `[-]pi`, with k a decimal literal.
@@ -145,6 +165,29 @@ mod tests {
         ] {
             let err = parse_angle("sigma", text).unwrap_err().to_string();
             assert!(err.contains("sigma"), "{err}");
+        }
+    }
+
+    #[test]
+    fn spaces_inside_a_number_or_a_word_are_errors_not_joined() {
+        // They were dropped: `0.0 5` read as 0.05, `1 2` as 12, `p i/60` as pi/60.
+        for text in [
+            "0.0 5", "1 2", "p i/60", "1e 3", "1 e3", "3 0deg", "0.5 p i", "d eg",
+        ] {
+            let err = parse_angle("A_h", text).unwrap_err().to_string();
+            assert!(err.contains("`A_h`") && err.contains(text), "{text}: {err}");
+        }
+        // Around the operators and before pi or a unit they stay allowed.
+        for (text, want) in [
+            ("3 * pi / 4", 0.75 * PI),
+            ("- pi", -PI),
+            ("0.5 pi", 0.5 * PI),
+            ("30 deg", PI / 6.0),
+            (" pi/60 ", PI / 60.0),
+            ("2 rad", 2.0),
+        ] {
+            let got = parse_angle("A_h", text).unwrap();
+            assert!((got - want).abs() < 1e-15, "{text}: {got} vs {want}");
         }
     }
 

@@ -565,6 +565,14 @@ impl Optimise {
                     &format!("2..={MAX_POPULATION}"),
                 ));
             }
+            // The budget is checked between generations: one whole generation at least.
+            if self.evaluations < p {
+                return Err(StudyError::out_of_range(
+                    "--evaluations",
+                    self.evaluations,
+                    &format!("at least one generation, --population = {p}, ..={MAX_EVALUATIONS}"),
+                ));
+            }
         }
         if self.objective.needs_engine() && self.source.engine().is_none() {
             return Err(StudyError::Invalid(format!(
@@ -1000,6 +1008,19 @@ pub fn optimise(
         }
         if folder.resumed {
             kept = sweep::read_rows(&csv_path, &header)?.0;
+            // A smaller budget would end the search earlier and write fewer rows and
+            // perhaps a worse best.toml over the earlier run's.
+            if kept.len() > job.evaluations {
+                return folder.close(Err(StudyError::Invalid(format!(
+                    "{} holds {} evaluations of these settings, more than `--evaluations` = {}: \
+                     rerun with --evaluations {} or more to go on, choose another --out, or add \
+                     --force to start again",
+                    csv_path.display(),
+                    kept.len(),
+                    job.evaluations,
+                    kept.len()
+                ))));
+            }
         }
     }
     let cache: HashMap<Vec<String>, Vec<String>> = kept

@@ -26,8 +26,8 @@ pub struct MjcfArgs {
     /// A gait (preset or TOML file): servo roles and the targets file.
     #[arg(long, short = 'g')]
     pub gait: Option<String>,
-    /// Override a gait value: NAME=VALUE.
-    #[arg(long = "set", value_name = "NAME=VALUE")]
+    /// Override a gait value: NAME=VALUE (with `--gait` only).
+    #[arg(long = "set", value_name = "NAME=VALUE", requires = "gait")]
     pub set: Vec<String>,
     /// A terrain TOML file (ground friction; a slope's gravity, in its frame).
     #[arg(long, short = 't')]

@@ -54,7 +54,9 @@ pub struct Args {
     /// Wave cycles per gait (the first left out of the averages when there are more).
     #[arg(long, default_value_t = 3.0)]
     pub cycles: f64,
-    /// The budget of evaluations; a rerun with a larger one goes on from the last.
+    /// The budget of evaluations, checked between generations (so rounded up to whole
+    /// generations); a rerun with a larger one goes on from the last, a smaller one is
+    /// refused.
     #[arg(long, default_value_t = 200)]
     pub evaluations: usize,
     /// Candidates per generation [default: CMA-ES's, 4 + 3 ln(parameters)].

@@ -33,6 +33,10 @@ use wormesh_core::gait::JointTargets;
 use wormesh_core::schedule::{GaitSchedule, Segment};
 use wormesh_core::Formation;
 
+/// Widest gap of a closing weld, as a fraction of the CM size, beyond which the mesh has
+/// come apart and a run stops (the welds hold their loops within about a millimetre).
+const TORN_GAP: f64 = 0.5;
+
 /// Settings of the joint-level engine.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RapierConfig {
@@ -344,8 +348,9 @@ impl<'a> Rapier<'a> {
     }
 
     /// Tracking of the driven hinges of the active JMs against Eq. 1 (firmware drive: the
-    /// mechanism's angles of the gait's motor wave) and the welds' gaps.
-    fn measure(&mut self, schedule: &dyn GaitSchedule, t: f64) {
+    /// mechanism's angles of the gait's motor wave) and the welds' gaps; returns the
+    /// largest gap now, m.
+    fn measure(&mut self, schedule: &dyn GaitSchedule, t: f64) -> f64 {
         if t > self.period * self.config.ramp_cycles.max(1.0) {
             for h in &self.mesh.hinges {
                 let active = matches!(schedule.targets(h.jm, t), JointTargets::Active { .. });
@@ -366,10 +371,14 @@ impl<'a> Rapier<'a> {
                 }
             }
         }
+        let mut widest: f64 = 0.0;
         for w in &self.mesh.welds {
             let at = |i: usize| self.world.bodies[w.bodies[i]].position() * w.anchors[i];
-            self.gap.add((at(0) - at(1)).length());
+            let gap = (at(0) - at(1)).length();
+            self.gap.add(gap);
+            widest = widest.max(gap);
         }
+        widest
     }
 
     /// Loaded contacts of the robot on the ground: normal forces, slip speeds, depth.
@@ -565,7 +574,20 @@ impl Engine for Rapier<'_> {
                 ));
             }
         }
-        self.measure(schedule, t + dt);
+        let widest = self.measure(schedule, t + dt);
+        let cm_size = self.formation.morphology.cm_size;
+        if widest > TORN_GAP * cm_size {
+            return Err(SimError::unstable(
+                t + dt,
+                format!(
+                    "the mesh came apart: a closing weld's ends are {:.0} mm apart (more than \
+                     {TORN_GAP} of a CM, {:.0} mm); a smaller --substep, more --iterations or \
+                     a softer ground may hold it",
+                    widest * 1e3,
+                    TORN_GAP * cm_size * 1e3
+                ),
+            ));
+        }
         let (mut normals, mut slips, mut cm_depths) = (Vec::new(), Vec::new(), Vec::new());
         let (depth, power) = self.contacts(dt, &mut normals, &mut slips, &mut cm_depths);
         let last = self.last_com.replace(com).unwrap_or(com);
