@@ -6,6 +6,19 @@ use wormesh_core::{Formation, Gait};
 use wormesh_sim::EngineConfig;
 use wormesh_study::{inputs, Source};
 
+/// Refuses to replace the file `path` unless `force`: a file of the user's, or of another
+/// run (a file has no run record to compare), is never overwritten silently. `flag` is
+/// the option that named it.
+pub fn refuse_existing(path: &std::path::Path, flag: &str, force: bool) -> Result<()> {
+    if path.exists() && !force {
+        bail!(
+            "{} exists: choose another {flag}, or add --force to replace it",
+            path.display()
+        );
+    }
+    Ok(())
+}
+
 /// A gait, its formation and overrides.
 #[derive(Debug, clap::Args)]
 pub struct GaitArgs {

@@ -164,3 +164,43 @@ fn a_thread_count_rayon_cannot_use_is_refused_before_any_work() {
         assert!(out.stdout.is_empty(), "{value}");
     }
 }
+
+#[test]
+fn a_file_output_that_exists_is_replaced_only_with_force() {
+    // `export mjcf`, `export urdf`, `gait targets` and `calibrate prototype` replaced a
+    // user's file silently.
+    let dir = scratch("exists");
+    std::fs::write(dir.join("chain.toml"), "rows = 1\ncolumns = 3\n").unwrap();
+    for (file, args) in [
+        ("m.xml", &["export", "mjcf"][..]),
+        ("c.urdf", &["export", "urdf", "-f", "chain.toml"][..]),
+        ("t.csv", &["gait", "targets", "table2"][..]),
+        (
+            "p.toml",
+            &["calibrate", "prototype", "--evaluations", "1"][..],
+        ),
+    ] {
+        std::fs::write(dir.join(file), "precious\n").unwrap();
+        let mut a: Vec<&str> = args.to_vec();
+        a.extend(["-o", file]);
+        let err = failure(&dir, &a);
+        assert!(err.contains(file) && err.contains("--force"), "{err}");
+        assert_eq!(
+            std::fs::read_to_string(dir.join(file)).unwrap(),
+            "precious\n"
+        );
+        if file != "p.toml" {
+            a.push("--force");
+            let out = wormesh(&dir, &a);
+            assert!(
+                out.status.success(),
+                "{}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+            assert_ne!(
+                std::fs::read_to_string(dir.join(file)).unwrap(),
+                "precious\n"
+            );
+        }
+    }
+}

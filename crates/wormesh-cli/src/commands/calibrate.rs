@@ -165,6 +165,9 @@ pub struct PrototypeArgs {
     /// Print one JSON object (parameters, figures) instead of the text.
     #[arg(long)]
     pub json: bool,
+    /// Replace an existing file.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// Runs a `calibrate` subcommand.
@@ -173,6 +176,7 @@ pub fn run(cmd: &CalibrateCommand) -> Result<()> {
     match cmd {
         CalibrateCommand::Model(a) => return run_model(a),
         CalibrateCommand::Prototype(a) => {
+            crate::args::refuse_existing(&a.output, "--output", a.force)?;
             let fit = calibrate_prototype(&a.output, a.evaluations, &Bar::new(a.json), &cancel())?;
             if a.json {
                 say!("{}", serde_json::to_string(&fit)?);

@@ -1,6 +1,6 @@
 //! `wormesh export`: MJCF (MuJoCo) and URDF.
 
-use crate::args::GaitArgs;
+use crate::args::{refuse_existing, GaitArgs};
 use crate::say::say;
 use anyhow::{ensure, Result};
 use std::path::PathBuf;
@@ -41,6 +41,9 @@ pub struct MjcfArgs {
     /// Print one JSON object (the files written) instead of the text.
     #[arg(long)]
     pub json: bool,
+    /// Replace existing files.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// Options of `wormesh export urdf`.
@@ -55,6 +58,9 @@ pub struct UrdfArgs {
     /// Print one JSON object (the file written) instead of the text.
     #[arg(long)]
     pub json: bool,
+    /// Replace an existing file.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// Runs an `export` subcommand.
@@ -66,6 +72,10 @@ pub fn run(cmd: &ExportCommand) -> Result<()> {
                 "`--samples` = {} is out of range: allowed 8..=100000",
                 a.samples
             );
+            refuse_existing(&a.output, "--output", a.force)?;
+            if a.gait.is_some() {
+                refuse_existing(&a.output.with_extension("targets.csv"), "--output", a.force)?;
+            }
             let (formation, gait) = match &a.gait {
                 Some(g) => {
                     let args = GaitArgs::of(g, a.formation.clone(), a.set.clone());
@@ -117,6 +127,7 @@ pub fn run(cmd: &ExportCommand) -> Result<()> {
             }
         }
         ExportCommand::Urdf(a) => {
+            refuse_existing(&a.output, "--output", a.force)?;
             let formation = inputs::formation(a.formation.as_deref())?;
             write_file(&a.output, &urdf::urdf(&formation)?)?;
             if a.json {

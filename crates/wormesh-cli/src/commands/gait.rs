@@ -49,6 +49,9 @@ pub struct TargetsArgs {
     /// Print one JSON object (the file, instants, period, active JMs) instead of the text.
     #[arg(long)]
     pub json: bool,
+    /// Replace an existing file.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// Runs a `gait` subcommand.
@@ -68,15 +71,19 @@ pub fn run(cmd: &GaitCommand) -> Result<()> {
         }
         GaitCommand::Targets(args) => {
             let (formation, gait) = args.gait.load()?;
-            let (csv, active) = wormesh_study::jobs::targets(&formation, &gait, args.samples)?;
-            if args.output.as_deref() == Some(std::path::Path::new("-")) {
-                say!("{}", csv.trim_end());
-                return Ok(());
-            }
+            let to_stdout = args.output.as_deref() == Some(std::path::Path::new("-"));
             let path = args.output.clone().unwrap_or_else(|| {
                 let name = wormesh_study::outputs::safe_name(&gait.name);
                 std::path::PathBuf::from(format!("out/targets/{name}.csv"))
             });
+            if !to_stdout {
+                crate::args::refuse_existing(&path, "--output", args.force)?;
+            }
+            let (csv, active) = wormesh_study::jobs::targets(&formation, &gait, args.samples)?;
+            if to_stdout {
+                say!("{}", csv.trim_end());
+                return Ok(());
+            }
             wormesh_export::write_file(&path, &csv)?;
             if args.json {
                 say!(

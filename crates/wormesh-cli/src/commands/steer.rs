@@ -434,12 +434,7 @@ fn run_table(args: &TableArgs) -> Result<()> {
             args.output.display()
         );
     }
-    if args.output.exists() && !args.force {
-        bail!(
-            "{} exists: choose another --output, or add --force to replace it",
-            args.output.display()
-        );
-    }
+    crate::args::refuse_existing(&args.output, "--output", args.force)?;
     let (engine, formation, terrain) = args.world.load()?;
     let lattice = Lattice::named(&args.lattice)?;
     let start = std::time::Instant::now();

@@ -18,6 +18,9 @@ use wormesh_core::Formation;
 /// Speed above which a run has run away (a simulation stops there, a prediction is
 /// refused), m/s: thousands of times the robot's.
 pub const RUNAWAY_SPEED: f64 = 10.0;
+
+/// Most CMs a formation may have on the rapier engine (10x10), checked before any work.
+pub const MAX_RAPIER_CMS: usize = 100;
 /// Turning rate above which a run has run away, rad/s.
 pub const RUNAWAY_SPIN: f64 = 100.0;
 
@@ -137,16 +140,50 @@ impl EngineConfig {
             c.check()?;
         }
         let cms = formation.cells().len();
+        let too_large = |allowed: String| SimError::Config {
+            field: "formation".into(),
+            value: format!("`{}` with {cms} CMs", formation.name),
+            allowed,
+        };
         if !matches!(self, Self::Rapier(_)) && cms > wormesh_core::shape::MAX_SHAPE_CMS {
-            return Err(SimError::Config {
-                field: "formation".into(),
-                value: format!("`{}` with {cms} CMs", formation.name),
-                allowed: format!(
-                    "at most {} CMs (6x6) for the shape engine, whose shape solver slows as the                      sixth power of the mesh's side; the rapier engine takes larger meshes",
-                    wormesh_core::shape::MAX_SHAPE_CMS
-                ),
-            });
+            return Err(too_large(format!(
+                "at most {} CMs (6x6) for the shape engine, whose shape solver slows as the \
+                 sixth power of the mesh's side; the rapier engine takes larger meshes",
+                wormesh_core::shape::MAX_SHAPE_CMS
+            )));
+        }
+        if matches!(self, Self::Rapier(_)) && cms > MAX_RAPIER_CMS {
+            return Err(too_large(format!(
+                "at most {MAX_RAPIER_CMS} CMs (10x10) for the rapier engine, whose cost per \
+                 step grows with the links of each CM's multibody and the contacts (the 3x3 \
+                 mesh runs about 17x real time on one core; docs/PERFORMANCE.md)"
+            )));
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn each_engine_refuses_a_formation_beyond_its_size_before_any_work() {
+        // A 64x64 mesh used to start on rapier at about one step a minute.
+        let rapier = EngineConfig::rapier(rapier::Drive::Servo);
+        for (side, shape_ok, rapier_ok) in [(6, true, true), (7, false, true), (11, false, false)] {
+            let f = Formation::from_toml(&format!("rows = {side}\ncolumns = {side}\n")).unwrap();
+            let shape = EngineConfig::default().check(&f);
+            assert_eq!(shape.is_ok(), shape_ok, "{side}x{side}: {shape:?}");
+            let joint = rapier.check(&f);
+            assert_eq!(joint.is_ok(), rapier_ok, "{side}x{side}: {joint:?}");
+            for e in [shape, joint].into_iter().filter_map(Result::err) {
+                let text = e.to_string();
+                assert!(
+                    text.contains("`formation`") && text.contains(&format!("{} CMs", side * side))
+                );
+                assert!(!text.contains("  "), "{text}");
+            }
+        }
     }
 }
