@@ -384,3 +384,20 @@ fn a_rapier_mesh_that_comes_apart_stops_with_a_message_and_keeps_its_trajectory(
     assert!(dir.join("o").join("trajectory.csv").is_file());
     assert!(!dir.join("o").join("summary.json").exists());
 }
+
+#[test]
+fn a_one_cycle_rapier_run_reports_no_tracking_figure_rather_than_zero() {
+    // Tracking is measured after the first cycle (the servos' ramp): a run of one cycle
+    // reported 0.000 deg, a figure nothing had measured.
+    let dir = scratch("rapier-one-cycle");
+    let v = json(
+        &dir,
+        &[
+            "simulate", "--gait", "fig9a", "--engine", "rapier", "--cycles", "1", "--json",
+            "--out", "o",
+        ],
+    );
+    assert!(v["joint_tracking_rms_deg"].is_null(), "{v}");
+    assert!(v["joint_tracking_max_deg"].is_null(), "{v}");
+    assert!(num(&v, "loop_gap_max_mm") > 0.0, "{v}");
+}

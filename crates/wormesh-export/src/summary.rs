@@ -511,9 +511,10 @@ pub struct SimulationSummary {
     /// Steps the quasi-static mode took from the steady gait's cycle before instead of
     /// solving them again (None for the other engines).
     pub reused_steps: Option<usize>,
-    /// RMS joint tracking error after the first cycle, degrees (rapier).
+    /// RMS joint tracking error after the first cycle, degrees (rapier; null for the
+    /// other engines and for a run of one cycle or less, where nothing was measured).
     pub joint_tracking_rms_deg: Option<f64>,
-    /// Largest joint tracking error, degrees (rapier).
+    /// Largest joint tracking error, degrees (rapier; null as the RMS).
     pub joint_tracking_max_deg: Option<f64>,
     /// RMS gap of the loop welds, mm (rapier).
     pub loop_gap_rms_mm: Option<f64>,

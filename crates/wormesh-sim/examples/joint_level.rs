@@ -70,6 +70,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let wall = wall.elapsed().as_secs_f64();
     let s = summarize(&sim.trajectory, period, 1).ok_or("too short")?;
     let j = sim.diagnostics().joints.unwrap_or_default();
+    let tracking = j
+        .tracking_rms
+        .zip(j.tracking_max)
+        .ok_or("no tracking measured")?;
     let [first, last] = s.chain_end_travel(&imc, active);
     println!(
         "{name} ({}): v_x {:.3} mm/s, v_y {:.3} mm/s, heading {:.4} deg/cycle; chain ends {:.2} / {:.2} mm per cycle (M12 {:.2}, M32 {:.2}); tracking {:.3} deg RMS ({:.3} max); loop gap {:.4} mm RMS ({:.4} max); slip {:?}; {:.1}x real time",
@@ -81,8 +85,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         last * 1e3,
         s.travel("M12").unwrap_or(f64::NAN) * 1e3,
         s.travel("M32").unwrap_or(f64::NAN) * 1e3,
-        j.tracking_rms.to_degrees(),
-        j.tracking_max.to_degrees(),
+        tracking.0.to_degrees(),
+        tracking.1.to_degrees(),
         j.loop_gap_rms * 1e3,
         j.loop_gap_max * 1e3,
         sim.stats.slip_ratio(),

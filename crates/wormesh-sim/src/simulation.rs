@@ -230,10 +230,11 @@ impl ContactStats {
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct JointStats {
     /// RMS error of the driven joints of the active JMs against the gait (Eq. 1), rad,
-    /// after the first cycle.
-    pub tracking_rms: f64,
-    /// Largest such error, rad.
-    pub tracking_max: f64,
+    /// after the first cycle (the servos' ramp); None for a run that ended within it,
+    /// where nothing was measured.
+    pub tracking_rms: Option<f64>,
+    /// Largest such error, rad; None as `tracking_rms`.
+    pub tracking_max: Option<f64>,
     /// RMS gap of the loop-closing welds, m.
     pub loop_gap_rms: f64,
     /// Largest gap of a loop-closing weld, m.

@@ -65,8 +65,8 @@ fn sigma_flipped_fig9a_mirrors_within_5_percent() {
 fn servos_track_within_half_a_degree_and_welds_close_within_a_millimetre() {
     for name in ["fig9a", "table3"] {
         let (_, j) = run_joints(name, &[], Drive::Servo);
-        assert!(j.tracking_rms.to_degrees() < 0.5, "{name}: {j:?}");
-        assert!(j.tracking_rms > 0.0, "{name}: {j:?}");
+        let rms = j.tracking_rms.expect("measured after the first cycle");
+        assert!(rms.to_degrees() < 0.5 && rms > 0.0, "{name}: {j:?}");
         assert!(j.loop_gap_max < 1e-3, "{name}: {j:?}");
     }
 }
@@ -115,14 +115,17 @@ fn firmware_drive_moves_table3_within_20_percent_of_the_servos() {
         "table3: servo ({:.3}, {:.3}) mm/s, tracking {:.3} deg; firmware ({:.3}, {:.3}) mm/s, tracking {:.3} deg; difference {:.1} %",
         servo.v_x * 1e3,
         servo.v_y * 1e3,
-        js.tracking_rms.to_degrees(),
+        js.tracking_rms.unwrap_or(f64::NAN).to_degrees(),
         firmware.v_x * 1e3,
         firmware.v_y * 1e3,
-        jf.tracking_rms.to_degrees(),
+        jf.tracking_rms.unwrap_or(f64::NAN).to_degrees(),
         100.0 * gap / speed
     );
     assert!(gap < 0.2 * speed, "{servo:?} vs {firmware:?}");
-    assert!(jf.tracking_rms.to_degrees() < 1.0, "{jf:?}");
+    assert!(
+        jf.tracking_rms.is_some_and(|r| r.to_degrees() < 1.0),
+        "{jf:?}"
+    );
 }
 
 #[test]

@@ -151,15 +151,17 @@ pub fn run(args: &Args) -> Result<()> {
                 d.max
             );
         }
-        if let (Some(rms), Some(max), Some(gap_rms), Some(gap_max)) = (
-            s.joint_tracking_rms_deg,
-            s.joint_tracking_max_deg,
-            s.loop_gap_rms_mm,
-            s.loop_gap_max_mm,
-        ) {
-            say!(
-                "  joints: tracking {rms:.3} deg RMS ({max:.3} max) after the first cycle; loop welds gap {gap_rms:.3} mm RMS ({gap_max:.3} max)"
-            );
+        if let (Some(gap_rms), Some(gap_max)) = (s.loop_gap_rms_mm, s.loop_gap_max_mm) {
+            let tracking = match (s.joint_tracking_rms_deg, s.joint_tracking_max_deg) {
+                (Some(rms), Some(max)) => {
+                    format!("tracking {rms:.3} deg RMS ({max:.3} max) after the first cycle")
+                }
+                _ => {
+                    "tracking not measured (the run ended within the first cycle, the servos' ramp)"
+                        .into()
+                }
+            };
+            say!("  joints: {tracking}; loop welds gap {gap_rms:.3} mm RMS ({gap_max:.3} max)");
         }
         if s.interrupted {
             say!("  interrupted: the summary covers the finished cycles");

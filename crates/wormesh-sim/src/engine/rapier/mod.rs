@@ -638,8 +638,9 @@ impl Engine for Rapier<'_> {
         Diagnostics {
             closure_residual: Some(self.gap.max),
             joints: Some(JointStats {
-                tracking_rms: self.tracking.rms(),
-                tracking_max: self.tracking.max,
+                // Nothing measured within the ramp: no figure, not a zero.
+                tracking_rms: (self.tracking.n > 0).then(|| self.tracking.rms()),
+                tracking_max: (self.tracking.n > 0).then_some(self.tracking.max),
                 loop_gap_rms: self.gap.rms(),
                 loop_gap_max: self.gap.max,
             }),
