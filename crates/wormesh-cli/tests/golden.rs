@@ -7,7 +7,9 @@
 //! below 1e-8 relative, the inertial mode's (whose first stance comes from the same
 //! solver) below 3e-6. When the default quasi-static mode took the body's momentum
 //! (2026-12-20), the files of before became the slow limit's (`*-shape-slow.json`,
-//! unchanged) and `*-shape.json` were recorded anew by that commit's CLI.
+//! unchanged) and `*-shape.json` were recorded anew by that commit's CLI. The rapier
+//! files' `joint_tracking_*_deg` became null (2026-12-21): their one cycle is the servos'
+//! ramp, in which nothing is measured, and the 0.0 recorded was no measurement.
 
 mod common;
 use common::*;
