@@ -75,11 +75,7 @@ fn check_thread_count() -> anyhow::Result<()> {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    if let Err(e) = check_thread_count() {
-        eprintln!("error: {e:#}");
-        return ExitCode::from(1);
-    }
-    let result = match cli.command {
+    let result = check_thread_count().and_then(|()| match cli.command {
         Command::Predict(args) => commands::predict::run(&args),
         Command::Gait(cmd) => commands::gait::run(&cmd),
         Command::Presets(args) => commands::gait::presets(&args),
@@ -94,7 +90,7 @@ fn main() -> ExitCode {
         Command::Control(cmd) => commands::steer::run_control(&cmd),
         Command::Export(cmd) => commands::export::run(&cmd),
         Command::Robot(cmd) => commands::robot::run(&cmd),
-    };
+    });
     match result {
         Ok(()) => ExitCode::SUCCESS,
         // The reader of standard output stopped early (`| head`): nothing is wrong.
